@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.25)
+project(modloco VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# tests, benchmarks and the viewer only when modloco is the top-level project
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_modloco_top ON)
+else()
+  set(_modloco_top OFF)
+endif()
+option(MODLOCO_BUILD_TESTS "Build the GoogleTest suite" ${_modloco_top})
+option(MODLOCO_BUILD_BENCH "Build the Google Benchmark programs" ${_modloco_top})
+option(MODLOCO_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(GSL REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# the library: every .cpp under src/ (one folder per subsystem)
+file(GLOB_RECURSE MODLOCO_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(modloco ${MODLOCO_SOURCES})
+add_library(modloco::modloco ALIAS modloco)
+target_include_directories(modloco
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/generated)
+# dDOUBLE: Debian's libode is the double-precision build
+target_compile_definitions(modloco PRIVATE dDOUBLE)
+target_link_libraries(modloco
+  PRIVATE PkgConfig::ODE GSL::gsl tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_options(modloco PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${MODLOCO_WARNINGS_AS_ERRORS}>:-Werror>)
+set_target_properties(modloco PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/modloco_version.hpp @ONLY)
+
+# the command line: parses, calls the library, prints
+file(GLOB MODLOCO_APP_SOURCES CONFIGURE_DEPENDS apps/modloco/*.cpp)
+add_executable(modloco_cli ${MODLOCO_APP_SOURCES})
+set_target_properties(modloco_cli PROPERTIES OUTPUT_NAME modloco)
+target_link_libraries(modloco_cli PRIVATE modloco CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(modloco_cli PRIVATE -Wall -Wextra)
+
+install(TARGETS modloco modloco_cli EXPORT modlocoTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/modloco DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT modlocoTargets NAMESPACE modloco:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/modlocoConfig.cmake.in ${PROJECT_BINARY_DIR}/modlocoConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/modlocoConfig.cmake ${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
+
+if(MODLOCO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MODLOCO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

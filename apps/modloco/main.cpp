@@ -1,0 +1,31 @@
+// modloco: the command line. It parses, calls the library and prints; it never simulates by itself.
+#include <iostream>
+
+#include "commands.hpp"
+#include "modloco/config.hpp"
+#include "modloco/version.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"modloco " + std::string(modloco::version()) +
+               ": self-assembling modular robots and the self-organisation of their locomotion"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(modloco::version()));
+  modloco::cli::Action action;
+  modloco::cli::add_assemble_command(app, action);
+  modloco::cli::add_config_command(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : modloco::cli::kExitBadInput;
+  }
+  try {
+    return action ? action() : 0;
+  } catch (const modloco::ConfigError& e) {
+    std::cerr << "modloco: " << e.what() << "\n";
+    return modloco::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "modloco: " << e.what() << "\n";
+    return modloco::cli::kExitFailed;
+  }
+}

@@ -1,0 +1,7 @@
+#pragma once
+/// The program version, written into every result file.
+
+namespace modloco {
+/// "major.minor.patch"
+const char* version();
+}  // namespace modloco

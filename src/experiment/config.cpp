@@ -1,0 +1,273 @@
+// Scenario files: TOML through toml++, checked key by key against the parameter table.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "experiment/param_registry.hpp"
+#include "modloco/config.hpp"
+#include "modloco/rng.hpp"
+#include "modloco/types.hpp"
+
+namespace modloco {
+
+namespace {
+
+std::string range_text(const ParamInfo& p) {
+  if (p.type == "bool") return "true or false";
+  if (p.type == "string") return "a string";
+  std::ostringstream o;
+  o << p.type << " in [" << detail::format_double(p.min) << ", " << detail::format_double(p.max) << "]";
+  if (!p.unit.empty()) o << " " << p.unit;
+  return o.str();
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string unknown_key_message(std::string_view key) {
+  std::string best;
+  std::size_t best_d = 4;
+  for (const auto& p : detail::registry().params()) {
+    const std::size_t d = edit_distance(key, p.info.key);
+    if (d < best_d) {
+      best_d = d;
+      best = p.info.key;
+    }
+  }
+  std::string msg = "unknown key";
+  if (!best.empty()) msg += " (did you mean '" + best + "'?)";
+  return msg + "; 'modloco config --dump' lists every key";
+}
+
+// check range and store; `v` already has the parameter's type
+void store(Scenario& s, const detail::ParamDesc& d, const detail::Value& v, const std::string& file, int line) {
+  const ParamInfo& p = d.info;
+  auto bad = [&](const std::string& why) { throw ConfigError(file, line, p.key, why + " (allowed: " + range_text(p) + ")"); };
+  if (p.type == "float") {
+    const double x = std::get<double>(v);
+    if (!std::isfinite(x)) bad("value is not finite");
+    if (x < p.min || x > p.max) bad("value " + detail::format_double(x) + " out of range");
+  } else if (p.type == "integer") {
+    const auto x = std::get<std::int64_t>(v);
+    if (static_cast<double>(x) < p.min || static_cast<double>(x) > p.max)
+      bad("value " + std::to_string(x) + " out of range");
+  }
+  d.set(s, v);
+}
+
+void apply_table(Scenario& s, const toml::table& t, const std::string& prefix, const std::string& file) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const int line = static_cast<int>(node.source().begin.line);
+    if (const auto* sub = node.as_table()) {
+      apply_table(s, *sub, key, file);
+      continue;
+    }
+    const detail::ParamDesc* d = detail::find_param(key);
+    if (!d) throw ConfigError(file, line, key, unknown_key_message(key));
+    const std::string& type = d->info.type;
+    auto wrong = [&](const char* got) {
+      throw ConfigError(file, line, key, std::string("wrong type: ") + got + " (allowed: " + range_text(d->info) + ")");
+    };
+    auto got_name = [&]() -> const char* {
+      switch (node.type()) {
+        case toml::node_type::string: return "a string";
+        case toml::node_type::integer: return "an integer";
+        case toml::node_type::floating_point: return "a float";
+        case toml::node_type::boolean: return "a bool";
+        case toml::node_type::array: return "an array";
+        default: return "a date or time";
+      }
+    };
+    if (type == "float") {
+      if (auto f = node.value_exact<double>()) store(s, *d, *f, file, line);
+      else if (auto i = node.value_exact<std::int64_t>()) store(s, *d, static_cast<double>(*i), file, line);
+      else wrong(got_name());
+    } else if (type == "integer") {
+      if (auto i = node.value_exact<std::int64_t>()) store(s, *d, *i, file, line);
+      else wrong(got_name());
+    } else if (type == "bool") {
+      if (auto b = node.value_exact<bool>()) store(s, *d, *b, file, line);
+      else wrong(got_name());
+    } else {
+      if (auto str = node.value_exact<std::string>()) store(s, *d, *str, file, line);
+      else wrong(got_name());
+    }
+  }
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string file, int line, std::string key, const std::string& problem)
+    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
+                         (key.empty() ? std::string() : key + ": ") + problem),
+      file_(std::move(file)),
+      line_(line),
+      key_(std::move(key)) {}
+
+namespace detail {
+
+const ParamRegistry& registry() {
+  static const ParamRegistry r = [] {
+    ParamRegistry reg;
+    register_physics_params(reg);
+    return reg;
+  }();
+  return r;
+}
+
+const ParamDesc* find_param(std::string_view key) {
+  for (const auto& p : registry().params())
+    if (p.info.key == key) return &p;
+  return nullptr;
+}
+
+std::string format_double(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, end);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+}  // namespace detail
+
+const std::vector<ParamInfo>& parameter_table() {
+  static const std::vector<ParamInfo> t = [] {
+    std::vector<ParamInfo> v;
+    for (const auto& p : detail::registry().params()) v.push_back(p.info);
+    return v;
+  }();
+  return t;
+}
+
+void apply_toml(Scenario& s, std::string_view text, const std::string& source) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source, static_cast<int>(e.source().begin.line), "",
+                      std::string("TOML syntax: ") + std::string(e.description()));
+  }
+  apply_table(s, t, "", source);
+}
+
+void apply_toml_file(Scenario& s, const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw ConfigError(file.string(), 0, "", "is a directory, not a file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ConfigError(file.string(), 0, "", "cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  apply_toml(s, ss.str(), file.string());
+}
+
+void set_param(Scenario& s, std::string_view key, std::string_view value, const std::string& source) {
+  const detail::ParamDesc* d = detail::find_param(key);
+  if (!d) throw ConfigError(source, 0, std::string(key), unknown_key_message(key));
+  const std::string& type = d->info.type;
+  const std::string text(value);
+  auto bad = [&]() {
+    throw ConfigError(source, 0, std::string(key), "cannot read '" + text + "' (allowed: " + range_text(d->info) + ")");
+  };
+  if (type == "float") {
+    double x = 0;
+    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
+    if (ec != std::errc() || p != text.data() + text.size()) bad();
+    store(s, *d, x, source, 0);
+  } else if (type == "integer") {
+    std::int64_t x = 0;
+    auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
+    if (ec != std::errc() || p != text.data() + text.size()) bad();
+    store(s, *d, x, source, 0);
+  } else if (type == "bool") {
+    if (text == "true" || text == "1") store(s, *d, true, source, 0);
+    else if (text == "false" || text == "0") store(s, *d, false, source, 0);
+    else bad();
+  } else {
+    store(s, *d, text, source, 0);
+  }
+}
+
+std::string get_param(const Scenario& s, std::string_view key) {
+  const detail::ParamDesc* d = detail::find_param(key);
+  if (!d) throw ConfigError("", 0, std::string(key), "unknown key");
+  const detail::Value v = d->get(s);
+  if (auto b = std::get_if<bool>(&v)) return *b ? "true" : "false";
+  if (auto i = std::get_if<std::int64_t>(&v)) return std::to_string(*i);
+  if (auto x = std::get_if<double>(&v)) return detail::format_double(*x);
+  return toml::value<std::string>(std::get<std::string>(v)).get();
+}
+
+void validate(const Scenario& s) {
+  const std::string src = "scenario";
+  if (s.wander.period < s.world.step)
+    throw ConfigError(src, 0, "wander.period", "shorter than world.step (" + detail::format_double(s.world.step) + " s)");
+  if (s.assembly.sample_interval < s.world.step)
+    throw ConfigError(src, 0, "assembly.sample_interval", "shorter than world.step");
+  if (s.module.wheel_radius <= s.module.height / 2 && s.assembly.legs)
+    throw ConfigError(src, 0, "module.wheel_radius",
+                      "must exceed half the module height (" + detail::format_double(s.module.height / 2) +
+                          " m) or the body drags on the ground");
+  const double footprint = s.assembly.modules * s.assembly.min_spacing * s.assembly.min_spacing;
+  const double area = kPi * s.world.arena_radius * s.world.arena_radius;
+  if (footprint > 0.5 * area)
+    throw ConfigError(src, 0, "assembly.modules",
+                      std::to_string(s.assembly.modules) + " modules at min_spacing " +
+                          detail::format_double(s.assembly.min_spacing) + " m do not fit an arena of radius " +
+                          detail::format_double(s.world.arena_radius) + " m");
+}
+
+std::string dump_toml(const Scenario& s) {
+  std::ostringstream o;
+  o << "# modloco scenario (effective values)\n";
+  std::string section;
+  for (const auto& p : detail::registry().params()) {
+    const auto dot = p.info.key.find('.');
+    const std::string sec = p.info.key.substr(0, dot);
+    if (sec != section) {
+      o << "\n[" << sec << "]\n";
+      section = sec;
+    }
+    std::string line = p.info.key.substr(dot + 1) + " = " + get_param(s, p.info.key);
+    if (line.size() < 34) line.resize(34, ' ');
+    o << line << " # " << p.info.doc << "; " << range_text(p.info) << "\n";
+  }
+  return o.str();
+}
+
+std::string parameters_markdown() {
+  std::ostringstream o;
+  const Scenario defaults;
+  o << "| key | type | default | allowed | unit | meaning |\n|---|---|---|---|---|---|\n";
+  for (const auto& p : detail::registry().params()) {
+    o << "| `" << p.info.key << "` | " << p.info.type << " | " << get_param(defaults, p.info.key) << " | ";
+    if (p.info.type == "float" || p.info.type == "integer")
+      o << "[" << detail::format_double(p.info.min) << ", " << detail::format_double(p.info.max) << "]";
+    o << " | " << p.info.unit << " | " << p.info.doc << " |\n";
+  }
+  return o.str();
+}
+
+std::string config_hash(const Scenario& s) {
+  std::uint64_t h = fnv1a("modloco-config-v1");
+  for (const auto& p : detail::registry().params()) h = fnv1a(p.info.key + "=" + get_param(s, p.info.key) + "\n", h);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+}  // namespace modloco

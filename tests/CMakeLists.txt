@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# one test binary; every *_test.cpp below tests/ (mirroring src/)
+file(GLOB_RECURSE MODLOCO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(modloco_tests ${MODLOCO_TEST_SOURCES})
+target_link_libraries(modloco_tests PRIVATE modloco GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+target_include_directories(modloco_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(modloco_tests PRIVATE
+  MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MODLOCO_CLI="$<TARGET_FILE:modloco_cli>")
+add_dependencies(modloco_tests modloco_cli)
+gtest_discover_tests(modloco_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,93 @@
+#include <gtest/gtest.h>
+
+#include "modloco/config.hpp"
+
+using namespace modloco;
+
+TEST(Config, DefaultsAreTheSeeds) {
+  Scenario s;
+  EXPECT_DOUBLE_EQ(s.dock.d_max_cm, 0.24);
+  EXPECT_DOUBLE_EQ(s.dock.l_max_cm, 0.4);
+  EXPECT_DOUBLE_EQ(s.dock.delta_max_deg, 7);
+  EXPECT_DOUBLE_EQ(s.module.kp, 40);
+  EXPECT_DOUBLE_EQ(s.module.motor_fmax, 5);
+  EXPECT_DOUBLE_EQ(s.world.step, 0.001);
+  EXPECT_NO_THROW(validate(s));
+}
+
+TEST(Config, DumpReadsBackToTheSameHash) {
+  Scenario s;
+  s.dock.l_max_cm = 0.6;
+  s.world.iterations = 7;
+  s.assembly.legs = false;
+  Scenario t;
+  apply_toml(t, dump_toml(s), "dump");
+  EXPECT_EQ(config_hash(s), config_hash(t));
+  EXPECT_NE(config_hash(s), config_hash(Scenario{}));
+}
+
+TEST(Config, OverridesApply) {
+  Scenario s;
+  apply_toml(s, "[dock]\nl_max_cm = 0.8\ndelta_max_deg = 15\n[world]\niterations = 10\n", "x.toml");
+  EXPECT_DOUBLE_EQ(s.dock.l_max_cm, 0.8);
+  EXPECT_DOUBLE_EQ(s.dock.delta_max_deg, 15);
+  EXPECT_EQ(s.world.iterations, 10);
+  set_param(s, "dock.l_max_cm", "0.2", "--set");
+  EXPECT_DOUBLE_EQ(s.dock.l_max_cm, 0.2);
+}
+
+struct BadCase {
+  const char* text;
+  const char* key;
+  int line;
+  const char* words;
+};
+
+class BadConfig : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadConfig, IsRefusedNamingFileLineAndKey) {
+  const BadCase& c = GetParam();
+  Scenario s;
+  try {
+    apply_toml(s, c.text, "bad.toml");
+    FAIL() << "accepted: " << c.text;
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), c.key) << e.what();
+    EXPECT_EQ(e.line(), c.line) << e.what();
+    EXPECT_EQ(e.file(), "bad.toml");
+    EXPECT_NE(std::string(e.what()).find(c.words), std::string::npos) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadConfig,
+    ::testing::Values(BadCase{"[dock]\nl_maxx_cm = 0.4\n", "dock.l_maxx_cm", 2, "did you mean 'dock.l_max_cm'"},
+                      BadCase{"[dock]\nl_max_cm = \"wide\"\n", "dock.l_max_cm", 2, "wrong type: a string"},
+                      BadCase{"[world]\niterations = 2.5\n", "world.iterations", 2, "wrong type: a float"},
+                      BadCase{"[world]\n\nstep = -1.0\n", "world.step", 3, "out of range"},
+                      BadCase{"[dock]\ndelta_max_deg = 400\n", "dock.delta_max_deg", 2, "allowed: float in [0.0, 180.0] deg"},
+                      BadCase{"[dock]\nenabled = 3\n", "dock.enabled", 2, "wrong type: an integer"},
+                      BadCase{"[assembly]\nmodules = -4\n", "assembly.modules", 2, "out of range"},
+                      BadCase{"[world]\nstep = nan\n", "world.step", 2, "not finite"},
+                      BadCase{"[world]\nstep = [1, 2]\n", "world.step", 2, "an array"},
+                      BadCase{"nosection = 1\n", "nosection", 1, "unknown key"},
+                      BadCase{"[dock\nl_max_cm = 1\n", "", 1, "TOML syntax"}),
+    [](const ::testing::TestParamInfo<BadCase>& i) { return "case" + std::to_string(i.index); });
+
+TEST(Config, CrossChecksNameTheKey) {
+  Scenario s;
+  s.assembly.modules = 1000;
+  try {
+    validate(s);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "assembly.modules");
+  }
+}
+
+TEST(Config, SetParamRefusesBadText) {
+  Scenario s;
+  EXPECT_THROW(set_param(s, "dock.l_max_cm", "0.4cm", "--set"), ConfigError);
+  EXPECT_THROW(set_param(s, "dock.nope", "1", "--set"), ConfigError);
+  EXPECT_THROW(set_param(s, "world.iterations", "1e3", "--set"), ConfigError);
+}
