@@ -1,4 +1,108 @@
+// modloco assemble: modules wander in the arena and dock; writes world.json and metrics.json.
+#include <cstdio>
+#include <iostream>
+
 #include "commands.hpp"
+#include "modloco/assembly.hpp"
+#include "modloco/config.hpp"
+#include "modloco/files.hpp"
+#include "modloco/plot.hpp"
+#include "modloco/results.hpp"
+#include "modloco/world_file.hpp"
+
 namespace modloco::cli {
-void add_assemble_command(CLI::App&, Action&) {}
+
+namespace {
+struct AssembleOptions {
+  ScenarioFlags flags;
+  std::string out;
+  std::string load;
+  // kept as text and set through the parameter table, so range errors name the key
+  std::string modules, time, seed, dmax, lmax, delta_max;
+  bool no_plot = false;
+};
+
+std::string metrics_plot_script() {
+  return "set datafile separator ','\nset key autotitle columnhead\nset multiplot layout 3,1 title 'assembly'\n"
+         "set xlabel 'time (s)'\nset ylabel 'components'\nplot 'metrics.csv' using 1:2 with lines notitle\n"
+         "set ylabel 'mean group size'\nplot 'metrics.csv' using 1:3 with lines notitle\n"
+         "set ylabel 'connections per module'\nplot 'metrics.csv' using 1:4 with lines notitle\n";
 }
+
+int run(const AssembleOptions& o) {
+  const Scenario s = o.flags.build([&](Scenario& sc) {
+    const std::pair<const std::string*, const char*> flags[] = {
+        {&o.modules, "assembly.modules"}, {&o.time, "assembly.time"},  {&o.seed, "assembly.seed"},
+        {&o.dmax, "dock.d_max_cm"},       {&o.lmax, "dock.l_max_cm"}, {&o.delta_max, "dock.delta_max_deg"}};
+    for (const auto& [value, key] : flags)
+      if (!value->empty()) set_param(sc, key, *value, "command line");
+  });
+  std::unique_ptr<World> world;
+  double until = s.assembly.time;
+  if (!o.load.empty()) {
+    WorldState st;
+    try {
+      st = load_world_file(o.load);
+    } catch (const WorldFileError& e) {
+      std::cerr << "modloco: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    const std::string hash = world_config_hash(read_file(o.load));
+    if (!hash.empty() && hash != config_hash(s))
+      std::cerr << "modloco: note: " << o.load << " was made with config " << hash << ", continuing with "
+                << config_hash(s) << "\n";
+    world = std::make_unique<World>(s, st);
+    until = st.time + s.assembly.time;  // --time is the extra duration when continuing
+  } else {
+    world = make_assembly_world(s);
+  }
+  prepare_output_dir(o.out);
+  Progress progress("assemble");
+  const AssemblyRun r = run_assembly(*world, until, [&](double f) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "t=%.0f/%.0f s  docks=%zu", world->time(), until, world->docks().size());
+    progress.update(f, buf);
+  });
+  progress.done();
+  const std::filesystem::path out(o.out);
+  write_file_atomic(out / "world.json", world_to_text(world->state(), config_hash(s)));
+  write_file_atomic(out / "metrics.json", assembly_metrics_json(s, *world, r));
+  std::string csv = "time,components,mean_group_size,mean_connections_per_module,docks,largest_group\n";
+  for (const auto& smp : r.series) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%.3f,%d,%.6g,%.6g,%d,%d\n", smp.time, smp.metrics.components,
+                  smp.metrics.mean_group_size, smp.metrics.mean_connections_per_module, smp.metrics.docks,
+                  smp.metrics.largest_group);
+    csv += line;
+  }
+  write_file_atomic(out / "metrics.csv", csv);
+  if (!o.no_plot && !plot_with_gnuplot(out, "metrics", metrics_plot_script(), 800, 900))
+    std::cerr << "modloco: note: gnuplot failed; metrics.gp left in " << o.out << "\n";
+  const AssemblyMetrics& m = r.final_metrics;
+  std::printf("%d modules, %.1f s simulated: %d docks, %d components, mean group size %.2f, "
+              "%.2f connections per module, largest group %d%s\n",
+              world->module_count(), world->time(), m.docks, m.components, m.mean_group_size,
+              m.mean_connections_per_module, m.largest_group, r.exploded ? " [EXPLODED]" : "");
+  if (r.exploded) std::printf("exploded: %s\n", r.explosion.c_str());
+  std::printf("wrote %s/world.json, metrics.json, metrics.csv\n", o.out.c_str());
+  return r.exploded ? kExitFailed : kExitOk;
+}
+}  // namespace
+
+void add_assemble_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<AssembleOptions>();
+  auto* cmd = app.add_subcommand("assemble", "modules wander in a circular arena and dock (seed ch. 2)");
+  o->flags.add_to(cmd);
+  cmd->add_option("--out", o->out, "output folder")->required();
+  cmd->add_option("--modules", o->modules, "number of modules (assembly.modules)");
+  cmd->add_option("--time", o->time, "simulated seconds (assembly.time); with --load, seconds to add");
+  cmd->add_option("--seed", o->seed, "experiment seed (assembly.seed)");
+  cmd->add_option("--dmax", o->dmax, "d_max in cm (dock.d_max_cm)");
+  cmd->add_option("--lmax", o->lmax, "l_max in cm (dock.l_max_cm)");
+  cmd->add_option("--delta-max", o->delta_max, "delta_max in degrees (dock.delta_max_deg)");
+  cmd->add_option("--load", o->load, "continue from a world file");
+  cmd->add_flag("--no-plot", o->no_plot, "skip the gnuplot figure");
+  cmd->callback([&action, o] { action = [o] { return run(*o); }; });
+}
+
+}  // namespace modloco::cli

@@ -1,0 +1,123 @@
+#pragma once
+/// A physical world of modules in a circular arena: the seed's World and Module classes (§5.1, §5.5).
+/// The physics engine (ODE) stays behind this header.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "modloco/dock_graph.hpp"
+#include "modloco/module.hpp"
+#include "modloco/params.hpp"
+#include "modloco/types.hpp"
+#include "modloco/wander.hpp"
+
+namespace modloco {
+
+/// pose and velocities of one rigid body
+struct BodyState {
+  Pose pose;
+  Vec3 linvel{0, 0, 0};  ///< m/s
+  Vec3 angvel{0, 0, 0};  ///< rad/s
+};
+
+/// everything that changes in one module; a world file holds one per module
+struct ModuleState {
+  int id = 0;
+  bool legs = true;                    ///< has wheel bodies
+  Mode mode = Mode::wander;
+  double mode_time = 0;                ///< time spent in the current mode (s)
+  bool passive = true;                 ///< joint motors produce no torque
+  std::array<double, 2> target{0, 0};  ///< joint motor targets, axis 1 (yaw) and 2 (pitch) (rad)
+  std::array<double, 2> wheel_speed{0, 0};  ///< wheel motor speeds in mode 2, left and right (rad/s)
+  std::array<BodyState, kParts> bodies;     ///< long, short, and the wheels when `legs`
+  std::array<double, 2> joint_angle{0, 0};  ///< measured joint angles (rad); written for readers, recomputed on load
+  WanderState wander;
+};
+
+/// a whole world at one instant
+struct WorldState {
+  double time = 0;              ///< simulated time (s)
+  std::uint64_t steps = 0;      ///< physics steps taken
+  std::uint64_t ode_seed = 0;   ///< the physics engine's own random state (quickstep reorders constraints)
+  bool exploded = false;
+  std::string explosion;        ///< why, when exploded
+  std::vector<ModuleState> modules;
+  std::vector<Dock> docks;
+};
+
+/// how many collisions were tested for docking and which test refused them
+struct DockingStats {
+  std::uint64_t tested = 0;
+  std::uint64_t accepted = 0;
+  std::uint64_t refused_face = 0;   ///< a contact on a side without a dock, or a face already used
+  std::uint64_t refused_d = 0;
+  std::uint64_t refused_l = 0;
+  std::uint64_t refused_delta = 0;
+};
+
+class World {
+ public:
+  /// an empty arena; keeps a copy of the scenario
+  explicit World(const Scenario& s);
+  /// a world restored from a state (see io/world_file.hpp); the state must already be validated
+  World(const Scenario& s, const WorldState& state);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  /// add a module standing on the ground with its long part centred at (x, y) (m), heading `yaw` (rad);
+  /// without legs no wheel body is created at all. Returns its id (0, 1, ...).
+  int add_module(double x, double y, double yaw, bool legs, Mode mode = Mode::wander,
+                 std::uint64_t wander_seed = 0);
+
+  /// one physics step: controllers, collisions and docking, integration, explosion check. Does nothing once
+  /// the world has exploded.
+  void step();
+  /// step until time() >= t
+  void advance_to(double t);
+
+  double time() const;
+  std::uint64_t steps() const;
+  int module_count() const;
+  /// rigid bodies that exist in the physics engine, counted there (not from our own bookkeeping)
+  int body_count() const;
+
+  Mode mode(int m) const;
+  /// as the seed's setMode; entering mode 2 keeps the current joint targets
+  void set_mode(int m, Mode mode);
+  /// joint angle (rad) of axis 0 (yaw, about the long part's z) or 1 (pitch, about the short part's y)
+  double joint_angle(int m, int axis) const;
+  /// joint motor target (rad), clamped to the joint limit; the motor runs velocity = kp (target - angle)
+  void set_joint_target(int m, int axis, double angle);
+  /// passive joints produce no torque and move freely
+  void set_passive(int m, bool passive);
+  /// wheel speed (rad/s) in mode 2; `wheel` 0 is left (+y), 1 right
+  void set_wheel_speed(int m, int wheel, double speed);
+  /// the speed the wheel motor is currently driven at (rad/s), whatever the mode
+  double wheel_command(int m, int wheel) const;
+
+  BodyState body(int m, Part p) const;
+  /// total mass of module m (kg), wheels included when present
+  double module_mass(int m) const;
+  /// centre of mass of the listed modules (all when empty) (m)
+  Vec3 centre_of_mass(const std::vector<int>& modules = {}) const;
+  /// world-frame centre and outward normal of a face
+  void face_world(int m, Face f, Vec3& centre, Vec3& normal) const;
+
+  const std::vector<Dock>& docks() const;
+  const DockingStats& docking_stats() const;
+  bool exploded() const;
+  const std::string& explosion() const;
+
+  /// everything needed to continue the run elsewhere
+  WorldState state() const;
+  const Scenario& scenario() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace modloco

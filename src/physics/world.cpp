@@ -1,0 +1,606 @@
+// The world on ODE. The only translation unit (with its siblings in src/physics) that includes <ode/ode.h>.
+#include "modloco/world.hpp"
+
+#include <ode/ode.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <tuple>
+
+#include "modloco/docking.hpp"
+
+namespace modloco {
+
+namespace {
+
+void ode_init_once() {
+  static std::once_flag once;
+  std::call_once(once, [] { dInitODE2(0); });
+}
+
+Vec3 v3(const dReal* p) { return {p[0], p[1], p[2]}; }
+Quat q4(const dReal* q) { return {q[0], q[1], q[2], q[3]}; }
+
+// collision categories. Wheels touch only the ground: ODE 0.16's cylinder-box test (there is no libccd in
+// Debian's build) reports sudden deep contacts that blew up docked groups; see docs/model.md.
+constexpr unsigned long kCatGround = 1, kCatWall = 2, kCatBox = 4, kCatWheel = 8;
+
+void set_category(dGeomID g, unsigned long cat) {
+  dGeomSetCategoryBits(g, cat);
+  switch (cat) {
+    case kCatGround: dGeomSetCollideBits(g, kCatBox | kCatWheel); break;
+    case kCatWall: dGeomSetCollideBits(g, kCatBox); break;
+    case kCatBox: dGeomSetCollideBits(g, kCatGround | kCatWall | kCatBox); break;
+    default: dGeomSetCollideBits(g, kCatGround); break;
+  }
+}
+
+// A motor on a joint's two axes, separate from the joint that carries the stops. ODE's joints combine stop
+// and motor in one row and, when a powered joint sits at a stop, add an explicit torque of the full FMax for
+// a step (scaled only by the fudge factor): with the seed's 5 N m on 8 g parts that launches the module. A
+// separate angular motor is a plain velocity constraint bounded by FMax that the solver balances against the stop.
+dJointID make_motor(dWorldID w, dBodyID b1, dBodyID b2, const Vec3& axis1_world, const Vec3& axis2_world) {
+  dJointID m = dJointCreateAMotor(w, nullptr);
+  dJointAttach(m, b1, b2);
+  dJointSetAMotorMode(m, dAMotorUser);
+  dJointSetAMotorNumAxes(m, 2);
+  dJointSetAMotorAxis(m, 0, 1, axis1_world[0], axis1_world[1], axis1_world[2]);
+  dJointSetAMotorAxis(m, 1, 2, axis2_world[0], axis2_world[1], axis2_world[2]);
+  return m;
+}
+
+// which module and part a geom belongs to; module -1 for the ground and wall
+struct GeomTag {
+  int module = -1;
+  Part part = Part::long_part;
+};
+
+struct ModuleBodies {
+  std::array<dBodyID, kParts> body{};
+  std::array<dGeomID, kParts> geom{};
+  std::array<GeomTag, kParts> tag{};
+  dJointID joint = nullptr;             // universal joint long <-> short, with the stops
+  dJointID motor = nullptr;             // its two motors
+  std::array<dJointID, 2> wheel{};      // hinges long <-> wheel
+  std::array<bool, kFaces> face_used{};
+  ModuleState st;                       // controller state; body states are read from ODE on demand
+};
+
+struct Candidate {
+  int m1, p1, m2, p2;
+  Vec3 point;  // mean contact position
+  bool operator<(const Candidate& o) const { return std::tie(m1, p1, m2, p2) < std::tie(o.m1, o.p1, o.m2, o.p2); }
+};
+
+}  // namespace
+
+struct World::Impl {
+  Scenario sc;
+  dWorldID world = nullptr;
+  dSpaceID space = nullptr;
+  dJointGroupID contacts = nullptr;
+  GeomTag env_tag;
+  std::vector<dGeomID> env_geoms;
+  std::vector<std::unique_ptr<ModuleBodies>> mods;
+  std::vector<Dock> docks;
+  std::vector<dJointID> dock_joints;
+  std::vector<Candidate> candidates;
+  std::vector<dContact> contact_buf;
+  DockingStats stats;
+  double time = 0;
+  std::uint64_t steps = 0;
+  unsigned long ode_seed = 0;
+  bool exploded = false;
+  std::string explosion;
+
+  explicit Impl(const Scenario& s) : sc(s) {
+    ode_init_once();
+    world = dWorldCreate();
+    space = dHashSpaceCreate(nullptr);
+    contacts = dJointGroupCreate(0);
+    dWorldSetGravity(world, 0, 0, -sc.world.gravity);
+    dWorldSetERP(world, sc.world.erp);
+    dWorldSetCFM(world, sc.world.cfm);
+    dWorldSetQuickStepNumIterations(world, sc.world.iterations);
+    dWorldSetAutoDisableFlag(world, 0);
+    contact_buf.resize(static_cast<std::size_t>(sc.world.max_contacts));
+    build_arena();
+  }
+
+  ~Impl() {
+    dJointGroupDestroy(contacts);
+    dSpaceDestroy(space);  // destroys the geoms it holds
+    dWorldDestroy(world);  // destroys bodies and joints
+  }
+
+  void build_arena() {
+    dGeomID ground = dCreatePlane(space, 0, 0, 1, 0);
+    dGeomSetData(ground, &env_tag);
+    set_category(ground, kCatGround);
+    env_geoms.push_back(ground);
+    const int n = sc.world.wall_segments;
+    const double r = sc.world.arena_radius, t = 0.02, h = sc.world.wall_height;
+    const double len = 2 * (r + t) * std::tan(kPi / n) * 1.02;
+    for (int i = 0; i < n; ++i) {
+      const double a = 2 * kPi * i / n;
+      dGeomID g = dCreateBox(space, t, len, h);
+      dGeomSetPosition(g, (r + t / 2) * std::cos(a), (r + t / 2) * std::sin(a), h / 2);
+      dMatrix3 R;
+      dRFromAxisAndAngle(R, 0, 0, 1, a);
+      dGeomSetRotation(g, R);
+      dGeomSetData(g, &env_tag);
+      set_category(g, kCatWall);
+      env_geoms.push_back(g);
+    }
+  }
+
+  double rest_height(bool legs) const { return legs ? sc.module.wheel_radius : sc.module.height / 2; }
+
+  // bodies in the module frame: long part centred at the origin raised to its resting height
+  Pose canonical(Part p, bool legs) const {
+    const ModuleParams& m = sc.module;
+    const double z = rest_height(legs);
+    switch (p) {
+      case Part::long_part: return {{0, 0, z}, {1, 0, 0, 0}};
+      case Part::short_part: return {{(m.long_length + m.short_length) / 2, 0, z}, {1, 0, 0, 0}};
+      default: {
+        const double y = m.width / 2 + m.wheel_gap + m.wheel_width / 2;
+        // cylinder axis (local z) along the module's y
+        return {{m.wheel_axle_x, p == Part::wheel_left ? y : -y, z}, qaxis({1, 0, 0}, -kPi / 2)};
+      }
+    }
+  }
+
+  static void set_pose(dBodyID b, const Pose& p) {
+    dBodySetPosition(b, p.pos[0], p.pos[1], p.pos[2]);
+    const dQuaternion q = {p.q[0], p.q[1], p.q[2], p.q[3]};
+    dBodySetQuaternion(b, q);
+  }
+
+  // create bodies at the canonical pose (so joint angles are zero there), then move them to `place`
+  ModuleBodies& create_module(bool legs) {
+    auto mb = std::make_unique<ModuleBodies>();
+    const int id = static_cast<int>(mods.size());
+    const ModuleParams& m = sc.module;
+    mb->st.id = id;
+    mb->st.legs = legs;
+    const int nparts = legs ? 4 : 2;
+    for (int i = 0; i < nparts; ++i) {
+      const Part p = static_cast<Part>(i);
+      dBodyID b = dBodyCreate(world);
+      dMass mass;
+      dGeomID g;
+      if (i < 2) {
+        const Vec3 h = half_extents(m, p);
+        dMassSetBox(&mass, m.density, 2 * h[0], 2 * h[1], 2 * h[2]);
+        g = dCreateBox(space, 2 * h[0], 2 * h[1], 2 * h[2]);
+      } else {
+        dMassSetCylinderTotal(&mass, m.wheel_mass, 3, m.wheel_radius, m.wheel_width);
+        g = dCreateCylinder(space, m.wheel_radius, m.wheel_width);
+      }
+      dBodySetMass(b, &mass);
+      dGeomSetBody(g, b);
+      set_category(g, i < 2 ? kCatBox : kCatWheel);
+      mb->tag[i] = {id, p};
+      dGeomSetData(g, &mb->tag[i]);
+      set_pose(b, canonical(p, legs));
+      mb->body[i] = b;
+      mb->geom[i] = g;
+    }
+    const double z = rest_height(legs);
+    mb->joint = dJointCreateUniversal(world, nullptr);
+    dJointAttach(mb->joint, mb->body[0], mb->body[1]);
+    dJointSetUniversalAnchor(mb->joint, m.long_length / 2, 0, z);
+    dJointSetUniversalAxis1(mb->joint, 0, 0, 1);
+    dJointSetUniversalAxis2(mb->joint, 0, 1, 0);
+    for (int param : {dParamLoStop, dParamLoStop2}) dJointSetUniversalParam(mb->joint, param, -m.joint_limit);
+    for (int param : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(mb->joint, param, m.joint_limit);
+    for (int param : {dParamBounce, dParamBounce2}) dJointSetUniversalParam(mb->joint, param, m.joint_stop_bounce);
+    mb->motor = make_motor(world, mb->body[0], mb->body[1], {0, 0, 1}, {0, 1, 0});
+    if (legs) {
+      for (int w = 0; w < 2; ++w) {
+        dJointID h = dJointCreateHinge(world, nullptr);
+        dJointAttach(h, mb->body[0], mb->body[2 + w]);
+        const Pose c = canonical(static_cast<Part>(2 + w), legs);
+        dJointSetHingeAnchor(h, c.pos[0], c.pos[1], c.pos[2]);
+        // ODE measures hinge rates of body 1 against body 2: -y makes a positive speed roll the module forward
+        dJointSetHingeAxis(h, 0, -1, 0);
+        mb->wheel[w] = h;
+      }
+    }
+    mods.push_back(std::move(mb));
+    return *mods.back();
+  }
+
+  void place(ModuleBodies& mb, const Pose& place_pose) {
+    for (int i = 0; i < kParts; ++i)
+      if (mb.body[i]) set_pose(mb.body[i], compose(place_pose, canonical(static_cast<Part>(i), mb.st.legs)));
+  }
+
+  double angle(const ModuleBodies& mb, int axis) const {
+    return axis == 0 ? dJointGetUniversalAngle1(mb.joint) : dJointGetUniversalAngle2(mb.joint);
+  }
+
+  // motors from the module's mode; called once per step before integration
+  void control(ModuleBodies& mb) {
+    ModuleState& s = mb.st;
+    const ModuleParams& m = sc.module;
+    const double dt = sc.world.step;
+    s.mode_time += dt;
+    if (s.mode == Mode::switching && s.mode_time >= sc.dock.switch_time) {
+      // docked and braked: hold the joints where they are, from now on under external control
+      s.mode = Mode::external;
+      s.mode_time = 0;
+      s.passive = false;
+      s.target = {angle(mb, 0), angle(mb, 1)};
+    }
+    std::array<double, 2> wheel{0, 0};
+    if (s.mode == Mode::wander) {
+      wander_advance(sc.wander, s.wander, dt);
+      wheel = {s.wander.left / m.wheel_radius, s.wander.right / m.wheel_radius};
+    } else if (s.mode == Mode::external) {
+      wheel = s.wheel_speed;
+    }
+    if (s.legs) {
+      for (int w = 0; w < 2; ++w) {
+        dJointSetHingeParam(mb.wheel[w], dParamVel, wheel[w]);
+        dJointSetHingeParam(mb.wheel[w], dParamFMax, m.wheel_fmax);
+      }
+    }
+    const bool passive = s.passive || s.mode != Mode::external;
+    const double fmax = passive ? 0.0 : m.motor_fmax;
+    dJointSetAMotorParam(mb.motor, dParamFMax, fmax);
+    dJointSetAMotorParam(mb.motor, dParamFMax2, fmax);
+    dJointSetAMotorParam(mb.motor, dParamVel, passive ? 0.0 : m.kp * (s.target[0] - angle(mb, 0)));
+    dJointSetAMotorParam(mb.motor, dParamVel2, passive ? 0.0 : m.kp * (s.target[1] - angle(mb, 1)));
+  }
+
+  static void near_callback(void* data, dGeomID o1, dGeomID o2) { static_cast<Impl*>(data)->collide(o1, o2); }
+
+  void collide(dGeomID o1, dGeomID o2) {
+    const auto* t1 = static_cast<const GeomTag*>(dGeomGetData(o1));
+    const auto* t2 = static_cast<const GeomTag*>(dGeomGetData(o2));
+    if (t1->module < 0 && t2->module < 0) return;
+    if (t1->module == t2->module) return;  // parts of one module never collide with each other
+    dBodyID b1 = dGeomGetBody(o1), b2 = dGeomGetBody(o2);
+    if (b1 && b2 && dAreConnectedExcluding(b1, b2, dJointTypeContact)) return;  // docked parts
+    const int n = dCollide(o1, o2, static_cast<int>(contact_buf.size()), &contact_buf[0].geom, sizeof(dContact));
+    if (n <= 0) return;
+    const bool wheel = t1->part >= Part::wheel_left || t2->part >= Part::wheel_left;
+    const bool env = t1->module < 0 || t2->module < 0;
+    Vec3 mean{0, 0, 0};
+    for (int i = 0; i < n; ++i) {
+      dContact& c = contact_buf[i];
+      c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
+      c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
+      c.surface.soft_erp = sc.world.contact_erp;
+      c.surface.soft_cfm = sc.world.contact_cfm;
+      dJointID j = dJointCreateContact(world, contacts, &c);
+      dJointAttach(j, b1, b2);
+      mean = mean + v3(c.geom.pos);
+    }
+    if (env || wheel || !sc.dock.enabled) return;
+    Candidate k{t1->module, static_cast<int>(t1->part), t2->module, static_cast<int>(t2->part), (1.0 / n) * mean};
+    if (k.m1 > k.m2) {
+      std::swap(k.m1, k.m2);
+      std::swap(k.p1, k.p2);
+    }
+    candidates.push_back(k);
+  }
+
+  BodyState body_state(dBodyID b) const {
+    BodyState s;
+    s.pose = {v3(dBodyGetPosition(b)), q4(dBodyGetQuaternion(b))};
+    s.linvel = v3(dBodyGetLinearVel(b));
+    s.angvel = v3(dBodyGetAngularVel(b));
+    return s;
+  }
+
+  bool directly_docked(int a, int b) const {
+    for (const Dock& d : docks)
+      if ((d.a.module == a && d.b.module == b) || (d.a.module == b && d.b.module == a)) return true;
+    return false;
+  }
+
+  void face_world(int m, Face f, Vec3& c, Vec3& n) const {
+    const FaceGeometry g = face_geometry(sc.module, f);
+    const BodyState b = body_state(mods[m]->body[static_cast<int>(g.part)]);
+    c = compose(b.pose, {g.centre, {1, 0, 0, 0}}).pos;
+    n = rotate(b.pose.q, g.normal);
+  }
+
+  // docking tests for this step's candidate collisions, in a fixed order so results are reproducible
+  void process_candidates() {
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end(),
+                                 [](const Candidate& x, const Candidate& y) { return !(x < y) && !(y < x); }),
+                     candidates.end());
+    for (const Candidate& k : candidates) {
+      ++stats.tested;
+      const ModuleBodies& A = *mods[k.m1];
+      const ModuleBodies& B = *mods[k.m2];
+      const BodyState sa = body_state(A.body[k.p1]), sb = body_state(B.body[k.p2]);
+      const int fa = face_at(sc.module, static_cast<Part>(k.p1), relative(sa.pose, {k.point, {1, 0, 0, 0}}).pos);
+      const int fb = face_at(sc.module, static_cast<Part>(k.p2), relative(sb.pose, {k.point, {1, 0, 0, 0}}).pos);
+      if (fa < 0 || fb < 0 || A.face_used[fa] || B.face_used[fb] || directly_docked(k.m1, k.m2)) {
+        ++stats.refused_face;
+        continue;
+      }
+      Vec3 c1, n1, c2, n2;
+      face_world(k.m1, static_cast<Face>(fa), c1, n1);
+      face_world(k.m2, static_cast<Face>(fb), c2, n2);
+      const DockMeasure dm = measure_docking(c1, n1, c2, n2, sc.dock);
+      if (!dm.d_ok) ++stats.refused_d;
+      else if (!dm.l_ok) ++stats.refused_l;
+      else if (!dm.delta_ok) ++stats.refused_delta;
+      if (!dm.accepted()) continue;
+      ++stats.accepted;
+      Dock d;
+      d.a = {k.m1, static_cast<Face>(fa)};
+      d.b = {k.m2, static_cast<Face>(fb)};
+      d.time = time;
+      d.rel = relative(sa.pose, sb.pose);
+      make_dock_joint(d, 0.5 * (c1 + c2));
+      docks.push_back(d);
+      for (int mi : {k.m1, k.m2}) {
+        ModuleState& s = mods[mi]->st;
+        if (s.mode == Mode::wander) {
+          s.mode = Mode::switching;
+          s.mode_time = 0;
+        }
+      }
+    }
+    candidates.clear();
+  }
+
+  // a dock is a universal joint with tight stops and a strong motor holding it: a fixed joint created at
+  // once would impose hard constraints that the solver meets with large forces (seed §2.2.2)
+  void make_dock_joint(const Dock& d, const Vec3& anchor) {
+    ModuleBodies& A = *mods[d.a.module];
+    ModuleBodies& B = *mods[d.b.module];
+    const FaceGeometry ga = face_geometry(sc.module, d.a.face);
+    const FaceGeometry gb = face_geometry(sc.module, d.b.face);
+    dBodyID ba = A.body[static_cast<int>(ga.part)], bb = B.body[static_cast<int>(gb.part)];
+    const Quat qa = q4(dBodyGetQuaternion(ba));
+    // face tangents: the two local axes other than the normal's
+    int axis = 0;
+    for (int k = 0; k < 3; ++k)
+      if (ga.normal[k] != 0) axis = k;
+    Vec3 t1{0, 0, 0}, t2{0, 0, 0};
+    t1[(axis + 1) % 3] = 1;
+    t2[(axis + 2) % 3] = 1;
+    t1 = rotate(qa, t1);
+    t2 = rotate(qa, t2);
+    dJointID j = dJointCreateUniversal(world, nullptr);
+    dJointAttach(j, ba, bb);
+    dJointSetUniversalAnchor(j, anchor[0], anchor[1], anchor[2]);
+    dJointSetUniversalAxis1(j, t1[0], t1[1], t1[2]);
+    dJointSetUniversalAxis2(j, t2[0], t2[1], t2[2]);
+    for (int p : {dParamLoStop, dParamLoStop2}) dJointSetUniversalParam(j, p, -sc.dock.stop);
+    for (int p : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(j, p, sc.dock.stop);
+    dJointID hold = make_motor(world, ba, bb, t1, t2);
+    for (int p : {dParamVel, dParamVel2}) dJointSetAMotorParam(hold, p, 0);
+    for (int p : {dParamFMax, dParamFMax2}) dJointSetAMotorParam(hold, p, sc.dock.fmax);
+    dock_joints.push_back(j);
+    dock_joints.push_back(hold);
+    A.face_used[static_cast<int>(d.a.face)] = true;
+    B.face_used[static_cast<int>(d.b.face)] = true;
+  }
+
+  // rebuild a dock from a file: put b where it was relative to a when the dock formed, make the joint there
+  // (its zero angles are that configuration), then put b back
+  void restore_dock(const Dock& d) {
+    ModuleBodies& A = *mods[d.a.module];
+    ModuleBodies& B = *mods[d.b.module];
+    const int pa = static_cast<int>(face_geometry(sc.module, d.a.face).part);
+    const int pb = static_cast<int>(face_geometry(sc.module, d.b.face).part);
+    const BodyState sa = body_state(A.body[pa]);
+    std::array<BodyState, kParts> saved;
+    for (int i = 0; i < kParts; ++i)
+      if (B.body[i]) saved[i] = body_state(B.body[i]);
+    const Pose target = compose(sa.pose, d.rel);
+    const Pose shift = compose(target, relative(saved[pb].pose, Pose{}));  // maps b's current frame to target
+    for (int i = 0; i < kParts; ++i)
+      if (B.body[i]) set_pose(B.body[i], compose(shift, saved[i].pose));
+    Vec3 c1, n1, c2, n2;
+    face_world(d.a.module, d.a.face, c1, n1);
+    face_world(d.b.module, d.b.face, c2, n2);
+    make_dock_joint(d, 0.5 * (c1 + c2));
+    docks.push_back(d);
+    for (int i = 0; i < kParts; ++i)
+      if (B.body[i]) set_pose(B.body[i], saved[i].pose);
+  }
+
+  void check_explosion() {
+    for (const auto& mb : mods) {
+      for (dBodyID b : mb->body) {
+        if (!b) continue;
+        const BodyState s = body_state(b);
+        bool finite = true;
+        for (double x : {s.pose.pos[0], s.pose.pos[1], s.pose.pos[2], s.linvel[0], s.linvel[1], s.linvel[2],
+                         s.angvel[0], s.angvel[1], s.angvel[2]})
+          finite = finite && std::isfinite(x);
+        std::string why;
+        if (!finite) why = "non-finite position or velocity";
+        else if (norm(s.linvel) > sc.world.explode_speed) why = "speed above world.explode_speed";
+        else if (norm(s.angvel) > sc.world.explode_spin) why = "spin above world.explode_spin";
+        if (!why.empty()) {
+          exploded = true;
+          explosion = "module " + std::to_string(mb->st.id) + ": " + why + " at t=" + std::to_string(time) + " s";
+          return;
+        }
+      }
+    }
+  }
+
+  void step() {
+    if (exploded) return;
+    for (auto& mb : mods) control(*mb);
+    dSpaceCollide(space, this, &Impl::near_callback);
+    process_candidates();
+    // quickstep shuffles constraints with ODE's global generator: give each world its own stream
+    dRandSetSeed(ode_seed);
+    dWorldQuickStep(world, sc.world.step);
+    ode_seed = dRandGetSeed();
+    dJointGroupEmpty(contacts);
+    ++steps;
+    time = static_cast<double>(steps) * sc.world.step;
+    check_explosion();
+  }
+};
+
+World::World(const Scenario& s) : impl_(std::make_unique<Impl>(s)) {}
+
+World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<Impl>(s)) {
+  Impl& I = *impl_;
+  for (const ModuleState& ms : st.modules) {
+    ModuleBodies& mb = I.create_module(ms.legs);
+    const int n = ms.legs ? kParts : 2;
+    for (int i = 0; i < n; ++i) {
+      Impl::set_pose(mb.body[i], ms.bodies[i].pose);
+      dBodySetLinearVel(mb.body[i], ms.bodies[i].linvel[0], ms.bodies[i].linvel[1], ms.bodies[i].linvel[2]);
+      dBodySetAngularVel(mb.body[i], ms.bodies[i].angvel[0], ms.bodies[i].angvel[1], ms.bodies[i].angvel[2]);
+    }
+    const int id = mb.st.id;
+    mb.st = ms;
+    mb.st.id = id;
+  }
+  for (const Dock& d : st.docks) I.restore_dock(d);
+  I.time = st.time;
+  I.steps = st.steps;
+  I.ode_seed = static_cast<unsigned long>(st.ode_seed);
+  I.exploded = st.exploded;
+  I.explosion = st.explosion;
+}
+
+World::~World() = default;
+
+int World::add_module(double x, double y, double yaw, bool legs, Mode mode, std::uint64_t wander_seed) {
+  ModuleBodies& mb = impl_->create_module(legs);
+  impl_->place(mb, {{x, y, 0}, qaxis({0, 0, 1}, yaw)});
+  mb.st.mode = mode;
+  mb.st.wander = wander_start(impl_->sc.wander, wander_seed);
+  return mb.st.id;
+}
+
+void World::step() { impl_->step(); }
+
+void World::advance_to(double t) {
+  // compare in whole steps so that repeated calls land on the same step counts
+  const auto target = static_cast<std::uint64_t>(std::llround(t / impl_->sc.world.step));
+  while (impl_->steps < target && !impl_->exploded) impl_->step();
+}
+
+double World::time() const { return impl_->time; }
+std::uint64_t World::steps() const { return impl_->steps; }
+int World::module_count() const { return static_cast<int>(impl_->mods.size()); }
+
+int World::body_count() const {
+  // walk every geom of the space and every joint from each body found, and count distinct bodies
+  std::set<dBodyID> seen;
+  std::vector<dBodyID> todo;
+  const int n = dSpaceGetNumGeoms(impl_->space);
+  for (int i = 0; i < n; ++i)
+    if (dBodyID b = dGeomGetBody(dSpaceGetGeom(impl_->space, i)); b && seen.insert(b).second) todo.push_back(b);
+  while (!todo.empty()) {
+    dBodyID b = todo.back();
+    todo.pop_back();
+    for (int j = 0; j < dBodyGetNumJoints(b); ++j) {
+      dJointID jt = dBodyGetJoint(b, j);
+      for (int k = 0; k < 2; ++k)
+        if (dBodyID o = dJointGetBody(jt, k); o && seen.insert(o).second) todo.push_back(o);
+    }
+  }
+  return static_cast<int>(seen.size());
+}
+
+Mode World::mode(int m) const { return impl_->mods.at(m)->st.mode; }
+
+void World::set_mode(int m, Mode mode) {
+  ModuleState& s = impl_->mods.at(m)->st;
+  s.mode = mode;
+  s.mode_time = 0;
+}
+
+double World::joint_angle(int m, int axis) const { return impl_->angle(*impl_->mods.at(m), axis); }
+
+void World::set_joint_target(int m, int axis, double a) {
+  const double lim = impl_->sc.module.joint_limit;
+  impl_->mods.at(m)->st.target.at(axis) = std::clamp(a, -lim, lim);
+}
+
+void World::set_passive(int m, bool passive) { impl_->mods.at(m)->st.passive = passive; }
+
+void World::set_wheel_speed(int m, int wheel, double speed) { impl_->mods.at(m)->st.wheel_speed.at(wheel) = speed; }
+
+double World::wheel_command(int m, int wheel) const {
+  const ModuleBodies& mb = *impl_->mods.at(m);
+  return mb.st.legs ? dJointGetHingeParam(mb.wheel.at(wheel), dParamVel) : 0.0;
+}
+
+BodyState World::body(int m, Part p) const {
+  dBodyID b = impl_->mods.at(m)->body.at(static_cast<int>(p));
+  if (!b) throw std::out_of_range("module " + std::to_string(m) + " has no wheels");
+  return impl_->body_state(b);
+}
+
+double World::module_mass(int m) const {
+  double total = 0;
+  for (dBodyID b : impl_->mods.at(m)->body) {
+    if (!b) continue;
+    dMass mass;
+    dBodyGetMass(b, &mass);
+    total += mass.mass;
+  }
+  return total;
+}
+
+Vec3 World::centre_of_mass(const std::vector<int>& list) const {
+  Vec3 sum{0, 0, 0};
+  double total = 0;
+  auto add = [&](int m) {
+    for (dBodyID b : impl_->mods.at(m)->body) {
+      if (!b) continue;
+      dMass mass;
+      dBodyGetMass(b, &mass);
+      sum = sum + mass.mass * v3(dBodyGetPosition(b));
+      total += mass.mass;
+    }
+  };
+  if (list.empty())
+    for (int m = 0; m < module_count(); ++m) add(m);
+  else
+    for (int m : list) add(m);
+  return total > 0 ? (1.0 / total) * sum : sum;
+}
+
+void World::face_world(int m, Face f, Vec3& c, Vec3& n) const { impl_->face_world(m, f, c, n); }
+const std::vector<Dock>& World::docks() const { return impl_->docks; }
+const DockingStats& World::docking_stats() const { return impl_->stats; }
+bool World::exploded() const { return impl_->exploded; }
+const std::string& World::explosion() const { return impl_->explosion; }
+const Scenario& World::scenario() const { return impl_->sc; }
+
+WorldState World::state() const {
+  const Impl& I = *impl_;
+  WorldState st;
+  st.time = I.time;
+  st.steps = I.steps;
+  st.ode_seed = I.ode_seed;
+  st.exploded = I.exploded;
+  st.explosion = I.explosion;
+  st.docks = I.docks;
+  for (const auto& mb : I.mods) {
+    ModuleState ms = mb->st;
+    for (int i = 0; i < kParts; ++i)
+      ms.bodies[i] = mb->body[i] ? I.body_state(mb->body[i]) : BodyState{};
+    ms.joint_angle = {I.angle(*mb, 0), I.angle(*mb, 1)};
+    st.modules.push_back(ms);
+  }
+  return st;
+}
+
+}  // namespace modloco
