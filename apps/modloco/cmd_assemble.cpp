@@ -65,6 +65,7 @@ int run(const AssembleOptions& o) {
   });
   progress.done();
   const std::filesystem::path out(o.out);
+  world->canonicalise();  // so that --load continues with the very same bits
   write_file_atomic(out / "world.json", world_to_text(world->state(), config_hash(s)));
   write_file_atomic(out / "metrics.json", assembly_metrics_json(s, *world, r));
   std::string csv = "time,components,mean_group_size,mean_connections_per_module,docks,largest_group\n";

@@ -30,7 +30,8 @@ struct ModuleParams {
 struct WorldParams {
   double gravity = 9.81;            ///< gravity along -z (m/s^2)
   double step = 0.001;              ///< physics time step (s); seed: 1 ms
-  int iterations = 20;              ///< ODE quickstep iterations per step
+  std::string solver = "quickstep"; ///< "quickstep": ODE's iterative solver; "step": exact LCP (docs/model.md)
+  int iterations = 20;              ///< quickstep iterations per step (solver = "quickstep" only)
   double erp = 0.2;                 ///< global error reduction parameter (ODE default)
   double cfm = 1e-5;                ///< global constraint force mixing (ODE default for doubles)
   double arena_radius = 0.5;        ///< circular arena's inner radius (m); seed silent
@@ -43,6 +44,8 @@ struct WorldParams {
   int max_contacts = 4;             ///< contact points kept per colliding pair of geoms
   double explode_speed = 20;        ///< any body faster than this flags the run exploded (m/s)
   double explode_spin = 2000;       ///< any body spinning faster than this flags the run exploded (rad/s)
+  double canonical_interval = 1;    ///< every this many seconds the world settles its state bits so that a world
+                                    ///< saved then continues bit for bit (s); 0: never (docs/world-format.md)
 };
 
 /// Brownian wandering of free modules (seed §2.2.3)
@@ -76,6 +79,46 @@ struct AssemblyParams {
   bool legs = true;                 ///< build the stick-wheels (false: no wheel bodies at all)
 };
 
+/// oscillator networks (seed ch. 3): integration and the adaptive algorithm; x is a joint angle (rad)
+struct CpgParams {
+  double step = 0.001;              ///< output step of a network (s); the physics step, seed: 1 ms
+  double abs_tol = 1e-9;            ///< RKF45 absolute tolerance (rad)
+  double rel_tol = 1e-9;            ///< RKF45 relative tolerance
+  double amplitude_floor = 1e-6;    ///< Gamma normalisation uses max(A_j, floor sqrt(E_j)) (1)
+  double max_amplitude = 100;       ///< an amplitude above this many sqrt(E) counts as diverged (1)
+  double alpha = 2;                 ///< attraction to the limit cycle (1); seed: 2
+  double eta = 1e-3;                ///< learning rate per error sample (1); seed: 0.001
+  double interval = 0.01;           ///< time between two error samples (s); seed silent, docs/oscillators.md
+  double momentum = 0.7;            ///< share of the previous weight change kept (1); seed: 0.7
+  bool epoch_updating = true;       ///< apply the accumulated changes once per epoch; seed: on
+  double epoch = 0.1;               ///< epoch length (s), at most one period; seed: 0.1
+  std::string link_type = "c";      ///< "a" forward, "b" recurrent, "c" tied recurrent (seed Fig 3.1); seed: c
+  double amplitude_gain = 0;        ///< lambda of the amplitude term of the error (1); 0 = the seed's error
+};
+
+/// the quadruped gait-transition experiment (seed §3.5); phases are phi_ij in cycles
+struct GaitsParams {
+  double frequency = 1;             ///< oscillator frequency (Hz); seed: 1
+  double amplitude_deg = 15;        ///< limit-cycle amplitude sqrt(E) (deg); seed: 15
+  double x_ref_deg = 0;             ///< reference position (deg); seed: 0
+  double walk_12 = 0.75, walk_43 = 0.75, walk_14 = 0.5;    ///< walk (cycles); seed Table 3.1(a)
+  double trot_12 = 0.5, trot_43 = 0.5, trot_14 = 0.5;      ///< trot (cycles); seed Table 3.1(a)
+  double bound_12 = 0.5, bound_43 = 0.5, bound_14 = 0.0;   ///< bound (cycles); seed Table 3.1(a)
+  int trials = 20;                  ///< trials per ordered transition
+  std::uint64_t seed = 1;           ///< experiment seed; every trial's stream is derived from it
+  double tolerance = 0.05;          ///< largest |phase difference - target| counted as converged (cycles)
+  double hold = 1.0;                ///< time the tolerance must hold without a break (s)
+  double max_time = 30;             ///< a transition not converged this long after the switch failed (s)
+  double start_time = 120;          ///< longest wait for the first gait from random phases (s)
+  int start_attempts = 5;           ///< fresh random starts tried before a trial is given up
+  double settle = 5;                ///< time kept in the first gait after it converged (s)
+  double jitter = 1;                ///< the switch comes a further uniform [0, jitter) later (s)
+  double improved_gain = 1;         ///< amplitude_gain of the improved variant run beside (1); 0: none
+  double drift_time = 60;           ///< length of each amplitude-drift run after convergence, one per gait (s)
+  double demo_segment = 15;         ///< time spent in each gait of a recorded back-and-forth demo (s)
+  double sample_interval = 0.01;    ///< time-series sampling (s)
+};
+
 /// every parameter of one scenario
 struct Scenario {
   ModuleParams module;
@@ -83,6 +126,8 @@ struct Scenario {
   WanderParams wander;
   DockParams dock;
   AssemblyParams assembly;
+  CpgParams cpg;
+  GaitsParams gaits;
 };
 
 }  // namespace modloco

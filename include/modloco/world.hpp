@@ -72,6 +72,13 @@ class World {
   int add_module(double x, double y, double yaw, bool legs, Mode mode = Mode::wander,
                  std::uint64_t wander_seed = 0);
 
+  /// move module b rigidly so that its face fb lies flush against face fa of module a (centres together,
+  /// normals opposed, b's part turned by `roll` (rad) about the normal), then dock the two faces as a collision
+  /// would. For building groups by hand and for tests; throws std::invalid_argument if a face is taken.
+  void attach(int a, Face fa, int b, Face fb, double roll = 0);
+  /// fix a module's long part to the world (a test bench); cannot be saved in a world file
+  void pin(int m);
+
   /// one physics step: controllers, collisions and docking, integration, explosion check. Does nothing once
   /// the world has exploded.
   void step();
@@ -111,6 +118,10 @@ class World {
   bool exploded() const;
   const std::string& explosion() const;
 
+  /// settle the state (quaternions change in the last bit at most, dock joints are rebuilt from their recorded
+  /// poses) so that state() taken now loads back to the same bits and the loaded world continues exactly as this
+  /// one. step() does it every world.canonical_interval; a second call without a step in between does nothing.
+  void canonicalise();
   /// everything needed to continue the run elsewhere
   WorldState state() const;
   const Scenario& scenario() const;

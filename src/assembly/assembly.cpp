@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "modloco/config.hpp"
 #include "modloco/rng.hpp"
 
 namespace modloco {
@@ -14,15 +15,16 @@ std::unique_ptr<World> make_assembly_world(const Scenario& s) {
   // keep the whole module (half its length plus the wheels) inside the wall
   const double margin = (s.module.long_length + s.module.short_length) / 2 + 0.01;
   const double r_max = s.world.arena_radius - margin;
-  if (r_max <= 0) throw std::invalid_argument("world.arena_radius: too small for one module");
+  if (r_max <= 0) throw ConfigError("scenario", 0, "world.arena_radius", "too small for one module");
   std::vector<std::pair<double, double>> placed;
   for (int i = 0; i < s.assembly.modules; ++i) {
     double x = 0, y = 0;
     int tries = 0;
     for (;; ++tries) {
       if (tries > 100000)
-        throw std::invalid_argument("assembly.modules: could not place " + std::to_string(s.assembly.modules) +
-                                    " modules at assembly.min_spacing in the arena");
+        throw ConfigError("scenario", 0, "assembly.modules",
+                          "could not place " + std::to_string(s.assembly.modules) +
+                              " modules at assembly.min_spacing in the arena");
       // uniform in the disc
       const double r = r_max * std::sqrt(rng.uniform());
       const double a = 2 * kPi * rng.uniform();

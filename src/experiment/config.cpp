@@ -14,13 +14,29 @@ namespace modloco {
 
 namespace {
 
+// a bound as it is typed: integers without a decimal point
+std::string bound_text(const ParamInfo& p, double v) {
+  if (p.type == "integer") return std::to_string(static_cast<long long>(v));
+  return detail::format_double(v);
+}
+
 std::string range_text(const ParamInfo& p) {
   if (p.type == "bool") return "true or false";
   if (p.type == "string") return "a string";
   std::ostringstream o;
-  o << p.type << " in [" << detail::format_double(p.min) << ", " << detail::format_double(p.max) << "]";
+  o << p.type << " in [" << bound_text(p, p.min) << ", " << bound_text(p, p.max) << "]";
   if (!p.unit.empty()) o << " " << p.unit;
   return o.str();
+}
+
+// a TOML basic string
+std::string toml_quoted(const std::string& v) {
+  std::string q = "\"";
+  for (char c : v) {
+    if (c == '"' || c == '\\') q += '\\';
+    q += c;
+  }
+  return q + "\"";
 }
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
@@ -122,6 +138,7 @@ const ParamRegistry& registry() {
   static const ParamRegistry r = [] {
     ParamRegistry reg;
     register_physics_params(reg);
+    register_cpg_params(reg);
     return reg;
   }();
   return r;
@@ -214,6 +231,8 @@ std::string get_param(const Scenario& s, std::string_view key) {
 
 void validate(const Scenario& s) {
   const std::string src = "scenario";
+  if (s.world.solver != "quickstep" && s.world.solver != "step")
+    throw ConfigError(src, 0, "world.solver", "'" + s.world.solver + "' is not \"quickstep\" or \"step\"");
   if (s.wander.period < s.world.step)
     throw ConfigError(src, 0, "wander.period", "shorter than world.step (" + detail::format_double(s.world.step) + " s)");
   if (s.assembly.sample_interval < s.world.step)
@@ -222,8 +241,12 @@ void validate(const Scenario& s) {
     throw ConfigError(src, 0, "module.wheel_radius",
                       "must exceed half the module height (" + detail::format_double(s.module.height / 2) +
                           " m) or the body drags on the ground");
-  const double footprint = s.assembly.modules * s.assembly.min_spacing * s.assembly.min_spacing;
-  const double area = kPi * s.world.arena_radius * s.world.arena_radius;
+  // centres are drawn in the disc of radius r_max, each keeping min_spacing from the others: the discs of
+  // diameter min_spacing then fill the disc of radius r_max + min_spacing/2; random sequential placement jams
+  // near a density of 0.547, so beyond half that area placement may never finish
+  const double r_max = s.world.arena_radius - (s.module.long_length + s.module.short_length) / 2 - 0.01;
+  const double footprint = s.assembly.modules * kPi * std::pow(s.assembly.min_spacing / 2, 2);
+  const double area = kPi * std::pow(std::max(0.0, r_max) + s.assembly.min_spacing / 2, 2);
   if (footprint > 0.5 * area)
     throw ConfigError(src, 0, "assembly.modules",
                       std::to_string(s.assembly.modules) + " modules at min_spacing " +
@@ -242,7 +265,8 @@ std::string dump_toml(const Scenario& s) {
       o << "\n[" << sec << "]\n";
       section = sec;
     }
-    std::string line = p.info.key.substr(dot + 1) + " = " + get_param(s, p.info.key);
+    const std::string value = get_param(s, p.info.key);
+    std::string line = p.info.key.substr(dot + 1) + " = " + (p.info.type == "string" ? toml_quoted(value) : value);
     if (line.size() < 34) line.resize(34, ' ');
     o << line << " # " << p.info.doc << "; " << range_text(p.info) << "\n";
   }
@@ -256,7 +280,7 @@ std::string parameters_markdown() {
   for (const auto& p : detail::registry().params()) {
     o << "| `" << p.info.key << "` | " << p.info.type << " | " << get_param(defaults, p.info.key) << " | ";
     if (p.info.type == "float" || p.info.type == "integer")
-      o << "[" << detail::format_double(p.info.min) << ", " << detail::format_double(p.info.max) << "]";
+      o << "[" << bound_text(p.info, p.info.min) << ", " << bound_text(p.info, p.info.max) << "]";
     o << " | " << p.info.unit << " | " << p.info.doc << " |\n";
   }
   return o.str();

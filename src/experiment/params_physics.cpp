@@ -29,6 +29,7 @@ void register_physics_params(ParamRegistry& r) {
 
   r.add("world.gravity", &S::world, &WorldParams::gravity, 0, 1000, "m/s^2", "gravity along -z");
   r.add("world.step", &S::world, &WorldParams::step, 1e-5, 0.05, "s", "physics time step");
+  r.add("world.solver", &S::world, &WorldParams::solver, 0, 0, "", "\"quickstep\" or \"step\" (exact LCP)");
   r.add("world.iterations", &S::world, &WorldParams::iterations, 1, 1000, "", "quickstep iterations per step");
   r.add("world.erp", &S::world, &WorldParams::erp, 0, 1, "", "global error reduction parameter");
   r.add("world.cfm", &S::world, &WorldParams::cfm, 0, 1, "", "global constraint force mixing");
@@ -44,6 +45,8 @@ void register_physics_params(ParamRegistry& r) {
         "speed that flags a run exploded");
   r.add("world.explode_spin", &S::world, &WorldParams::explode_spin, 1e-3, big, "rad/s",
         "spin that flags a run exploded");
+  r.add("world.canonical_interval", &S::world, &WorldParams::canonical_interval, 0, big, "s",
+        "interval at which the state is settled so that a world saved then continues bit for bit; 0 never");
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "../experiment/param_registry.hpp"
 #include "modloco/files.hpp"
 #include "modloco/version.hpp"
 
@@ -18,6 +19,9 @@ WorldFileError::WorldFileError(const std::string& source, std::string field, con
       field_(std::move(field)) {}
 
 namespace {
+
+constexpr double kMaxPosition = 1e4;  // m: far beyond any arena
+constexpr double kMaxSpeed = 1e6;     // m/s and rad/s: far beyond the explosion thresholds
 
 constexpr std::array<const char*, kParts> kPartNames = {"long", "short", "wheel_left", "wheel_right"};
 
@@ -85,12 +89,20 @@ class Reader {
     if (std::abs(n - 1) > 1e-6) fail(path + "." + key, "not a unit quaternion (norm " + std::to_string(n) + ")");
     return q;
   }
+  // finite but absurd values (a body a light-year away) are refused as well: ODE would accept and then fail
+  Vec3 bounded(const json& obj, const std::string& path, const char* key, double bound, const char* unit) const {
+    const Vec3 v = array<3>(obj, path, key);
+    for (double x : v)
+      if (std::abs(x) > bound)
+        fail(path + "." + key, "component outside ±" + detail::format_double(bound) + " " + unit);
+    return v;
+  }
   BodyState body(const json& obj, const std::string& path) const {
     BodyState b;
-    b.pose.pos = array<3>(obj, path, "pos");
+    b.pose.pos = bounded(obj, path, "pos", kMaxPosition, "m");
     b.pose.q = unit_quat(obj, path, "quat");
-    b.linvel = array<3>(obj, path, "linvel");
-    b.angvel = array<3>(obj, path, "angvel");
+    b.linvel = bounded(obj, path, "linvel", kMaxSpeed, "m/s");
+    b.angvel = bounded(obj, path, "angvel", kMaxSpeed, "rad/s");
     return b;
   }
   Face face(const json& obj, const std::string& path) const {
@@ -155,7 +167,7 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     r.fail("", std::string("not valid JSON: ") + e.what());
   }
   if (!doc.is_object()) r.fail("", "expected a JSON object");
@@ -225,8 +237,10 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     if (d.a.module == d.b.module) r.fail(p, "a module cannot dock to itself");
     if (d.a.module > d.b.module) r.fail(p, "a.module must be the lower id");
     d.time = r.number(docks[i], p, "time");
+    if (d.time < 0) r.fail(p + ".time", "negative");
+    if (d.time > st.time) r.fail(p + ".time", "later than the world's time");
     const json& rel = r.member(docks[i], p, "rel");
-    d.rel.pos = r.array<3>(rel, p + ".rel", "pos");
+    d.rel.pos = r.bounded(rel, p + ".rel", "pos", 1.0, "m (docked parts are centimetres apart)");
     d.rel.q = r.unit_quat(rel, p + ".rel", "quat");
     st.docks.push_back(d);
   }

@@ -4,7 +4,9 @@
 #include <ode/ode.h>
 
 #include <algorithm>
+#include <cstdarg>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -23,6 +25,18 @@ void ode_init_once() {
 
 Vec3 v3(const dReal* p) { return {p[0], p[1], p[2]}; }
 Quat q4(const dReal* q) { return {q[0], q[1], q[2], q[3]}; }
+
+// ODE warns "zero length vector in dRFrom2Axes" when the first of a universal joint's axes is set while the
+// other still has its zero default; the warning is about that transient state only, so it is muted there
+class QuietOde {
+ public:
+  QuietOde() : previous_(dGetMessageHandler()) { dSetMessageHandler(&ignore); }
+  ~QuietOde() { dSetMessageHandler(previous_); }
+
+ private:
+  static void ignore(int, const char*, va_list) {}
+  dMessageFunction* previous_;
+};
 
 // collision categories. Wheels touch only the ground: ODE 0.16's cylinder-box test (there is no libccd in
 // Debian's build) reports sudden deep contacts that blew up docked groups; see docs/model.md.
@@ -95,6 +109,10 @@ struct World::Impl {
   unsigned long ode_seed = 0;
   bool exploded = false;
   std::string explosion;
+  // quaternions exactly as handed to dBodySetQuaternion (which normalises them) by canonicalise() or by loading,
+  // reported by state() until the next change so that a saved state loads back to the same bits
+  std::map<dBodyID, Quat> given_q;
+  std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
   explicit Impl(const Scenario& s) : sc(s) {
     ode_init_once();
@@ -107,6 +125,7 @@ struct World::Impl {
     dWorldSetQuickStepNumIterations(world, sc.world.iterations);
     dWorldSetAutoDisableFlag(world, 0);
     contact_buf.resize(static_cast<std::size_t>(sc.world.max_contacts));
+    canonical_steps = static_cast<std::uint64_t>(std::llround(sc.world.canonical_interval / sc.world.step));
     build_arena();
   }
 
@@ -193,9 +212,12 @@ struct World::Impl {
     const double z = rest_height(legs);
     mb->joint = dJointCreateUniversal(world, nullptr);
     dJointAttach(mb->joint, mb->body[0], mb->body[1]);
+    {
+      QuietOde quiet;
+      dJointSetUniversalAxis1(mb->joint, 0, 0, 1);
+      dJointSetUniversalAxis2(mb->joint, 0, 1, 0);
+    }
     dJointSetUniversalAnchor(mb->joint, m.long_length / 2, 0, z);
-    dJointSetUniversalAxis1(mb->joint, 0, 0, 1);
-    dJointSetUniversalAxis2(mb->joint, 0, 1, 0);
     for (int param : {dParamLoStop, dParamLoStop2}) dJointSetUniversalParam(mb->joint, param, -m.joint_limit);
     for (int param : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(mb->joint, param, m.joint_limit);
     for (int param : {dParamBounce, dParamBounce2}) dJointSetUniversalParam(mb->joint, param, m.joint_stop_bounce);
@@ -376,9 +398,12 @@ struct World::Impl {
     t2 = rotate(qa, t2);
     dJointID j = dJointCreateUniversal(world, nullptr);
     dJointAttach(j, ba, bb);
+    {
+      QuietOde quiet;
+      dJointSetUniversalAxis1(j, t1[0], t1[1], t1[2]);
+      dJointSetUniversalAxis2(j, t2[0], t2[1], t2[2]);
+    }
     dJointSetUniversalAnchor(j, anchor[0], anchor[1], anchor[2]);
-    dJointSetUniversalAxis1(j, t1[0], t1[1], t1[2]);
-    dJointSetUniversalAxis2(j, t2[0], t2[1], t2[2]);
     for (int p : {dParamLoStop, dParamLoStop2}) dJointSetUniversalParam(j, p, -sc.dock.stop);
     for (int p : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(j, p, sc.dock.stop);
     dJointID hold = make_motor(world, ba, bb, t1, t2);
@@ -438,18 +463,23 @@ struct World::Impl {
 
   void step() {
     if (exploded) return;
+    given_q.clear();
     for (auto& mb : mods) control(*mb);
     dSpaceCollide(space, this, &Impl::near_callback);
     process_candidates();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
-    dWorldQuickStep(world, sc.world.step);
+    if (sc.world.solver == "step") dWorldStep(world, sc.world.step);
+    else dWorldQuickStep(world, sc.world.step);
     ode_seed = dRandGetSeed();
     dJointGroupEmpty(contacts);
     ++steps;
     time = static_cast<double>(steps) * sc.world.step;
     check_explosion();
+    if (canonical_steps > 0 && steps % canonical_steps == 0 && !exploded) canonicalise();
   }
+
+  void canonicalise();
 };
 
 World::World(const Scenario& s) : impl_(std::make_unique<Impl>(s)) {}
@@ -461,6 +491,7 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
     const int n = ms.legs ? kParts : 2;
     for (int i = 0; i < n; ++i) {
       Impl::set_pose(mb.body[i], ms.bodies[i].pose);
+      I.given_q[mb.body[i]] = ms.bodies[i].pose.q;
       dBodySetLinearVel(mb.body[i], ms.bodies[i].linvel[0], ms.bodies[i].linvel[1], ms.bodies[i].linvel[2]);
       dBodySetAngularVel(mb.body[i], ms.bodies[i].angvel[0], ms.bodies[i].angvel[1], ms.bodies[i].angvel[2]);
     }
@@ -479,11 +510,63 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
 World::~World() = default;
 
 int World::add_module(double x, double y, double yaw, bool legs, Mode mode, std::uint64_t wander_seed) {
+  impl_->given_q.clear();
   ModuleBodies& mb = impl_->create_module(legs);
   impl_->place(mb, {{x, y, 0}, qaxis({0, 0, 1}, yaw)});
   mb.st.mode = mode;
   mb.st.wander = wander_start(impl_->sc.wander, wander_seed);
   return mb.st.id;
+}
+
+void World::attach(int a, Face fa, int b, Face fb, double roll) {
+  Impl& I = *impl_;
+  I.given_q.clear();
+  ModuleBodies& A = *I.mods.at(a);
+  ModuleBodies& B = *I.mods.at(b);
+  if (a == b) throw std::invalid_argument("attach: a module cannot dock to itself");
+  if (A.face_used[static_cast<int>(fa)] || B.face_used[static_cast<int>(fb)] || I.directly_docked(a, b))
+    throw std::invalid_argument("attach: face already docked");
+  const FaceGeometry ga = face_geometry(I.sc.module, fa), gb = face_geometry(I.sc.module, fb);
+  const int pa = static_cast<int>(ga.part), pb = static_cast<int>(gb.part);
+  // b's part frame in a's part frame: turn gb.normal onto -ga.normal, roll about it, then bring the centres together
+  const Vec3 from = gb.normal, to = -1.0 * ga.normal;
+  const Vec3 ax = cross(from, to);
+  Quat q;
+  if (norm(ax) > 1e-9) q = qaxis((1.0 / norm(ax)) * ax, std::acos(std::clamp(dot(from, to), -1.0, 1.0)));
+  else if (dot(from, to) > 0) q = {1, 0, 0, 0};
+  else {
+    // opposite: half turn about any axis perpendicular to the normal
+    const Vec3 perp = std::abs(from[2]) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+    const Vec3 p = cross(from, perp);
+    q = qaxis((1.0 / norm(p)) * p, kPi);
+  }
+  q = qmul(qaxis(to, roll), q);
+  const Pose rel{ga.centre - rotate(q, gb.centre), q};
+  const Pose pa_pose = I.body_state(A.body[pa]).pose;
+  const Pose target = compose(pa_pose, rel);
+  const Pose pb_pose = I.body_state(B.body[pb]).pose;
+  const Pose shift = compose(target, relative(pb_pose, Pose{}));
+  for (dBodyID body : B.body)
+    if (body) Impl::set_pose(body, compose(shift, I.body_state(body).pose));
+  Dock d;
+  const bool swap = a > b;
+  d.a = {swap ? b : a, swap ? fb : fa};
+  d.b = {swap ? a : b, swap ? fa : fb};
+  d.time = I.time;
+  const ModuleBodies& lo = *I.mods[d.a.module];
+  const ModuleBodies& hi = *I.mods[d.b.module];
+  d.rel = relative(I.body_state(lo.body[swap ? pb : pa]).pose, I.body_state(hi.body[swap ? pa : pb]).pose);
+  Vec3 c1, n1;
+  I.face_world(a, fa, c1, n1);
+  I.make_dock_joint(d, c1);
+  I.docks.push_back(d);
+}
+
+// a fixed joint to the static world is a test bench, not a dock: nothing is created between two moving bodies
+void World::pin(int m) {
+  dJointID j = dJointCreateFixed(impl_->world, nullptr);
+  dJointAttach(j, impl_->mods.at(m)->body[0], nullptr);
+  dJointSetFixed(j);
 }
 
 void World::step() { impl_->step(); }
@@ -584,6 +667,38 @@ bool World::exploded() const { return impl_->exploded; }
 const std::string& World::explosion() const { return impl_->explosion; }
 const Scenario& World::scenario() const { return impl_->sc; }
 
+void World::canonicalise() { impl_->canonicalise(); }
+
+void World::Impl::canonicalise() {
+  // ODE normalises a quaternion on every dBodySetQuaternion, and about one in seven unit quaternions is not a
+  // fixed point of that normalisation (it alternates between two neighbours). So: hand each body its current
+  // quaternion q once, which leaves the body at N(q), and save q itself. Loading q gives N(q) again, which is
+  // exactly what this world now holds.
+  //
+  // The dock joints are rebuilt as a loader rebuilds them (from each dock's recorded relative pose): ODE keeps a
+  // joint's anchors and axes in body frames computed from world coordinates, so a rebuilt joint differs from
+  // the original in the last bits. Rebuilding here too gives both worlds the very same joints, in the same order.
+  Impl& I = *this;
+  if (!I.given_q.empty()) return;  // nothing moved since the last time: already settled
+  for (auto& mb : I.mods)
+    for (dBodyID b : mb->body) {
+      if (!b) continue;
+      const Quat q = q4(dBodyGetQuaternion(b));
+      const dQuaternion dq = {q[0], q[1], q[2], q[3]};
+      dBodySetQuaternion(b, dq);
+      I.given_q[b] = q;
+    }
+  const std::vector<Dock> docks = I.docks;
+  for (dJointID j : I.dock_joints) dJointDestroy(j);
+  I.dock_joints.clear();
+  I.docks.clear();
+  for (const Dock& d : docks) {
+    I.mods[d.a.module]->face_used[static_cast<int>(d.a.face)] = false;
+    I.mods[d.b.module]->face_used[static_cast<int>(d.b.face)] = false;
+  }
+  for (const Dock& d : docks) I.restore_dock(d);
+}
+
 WorldState World::state() const {
   const Impl& I = *impl_;
   WorldState st;
@@ -595,8 +710,11 @@ WorldState World::state() const {
   st.docks = I.docks;
   for (const auto& mb : I.mods) {
     ModuleState ms = mb->st;
-    for (int i = 0; i < kParts; ++i)
-      ms.bodies[i] = mb->body[i] ? I.body_state(mb->body[i]) : BodyState{};
+    for (int i = 0; i < kParts; ++i) {
+      if (!mb->body[i]) continue;
+      ms.bodies[i] = I.body_state(mb->body[i]);
+      if (auto g = I.given_q.find(mb->body[i]); g != I.given_q.end()) ms.bodies[i].pose.q = g->second;
+    }
     ms.joint_angle = {I.angle(*mb, 0), I.angle(*mb, 1)};
     st.modules.push_back(ms);
   }
