@@ -1,5 +1,6 @@
 // modloco assemble: modules wander in the arena and dock; writes world.json and metrics.json.
 #include <cstdio>
+#include <optional>
 #include <iostream>
 
 #include "commands.hpp"
@@ -8,6 +9,8 @@
 #include "modloco/files.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/results.hpp"
+#include "modloco/trajectory.hpp"
+#include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
 
 namespace modloco::cli {
@@ -20,6 +23,8 @@ struct AssembleOptions {
   // kept as text and set through the parameter table, so range errors name the key
   std::string modules, time, seed, dmax, lmax, delta_max;
   bool no_plot = false;
+  bool record = false;
+  double record_fps = RecordSettings{}.fps;
 };
 
 std::string metrics_plot_script() {
@@ -57,13 +62,22 @@ int run(const AssembleOptions& o) {
     world = make_assembly_world(s);
   }
   prepare_output_dir(o.out);
+  std::optional<Recorder> rec;
+  if (o.record) {
+    rec.emplace(RecordSettings{.fps = o.record_fps}, std::string("modloco ") + version(), config_hash(s));
+    rec->begin(*world, "assembly");
+  }
   Progress progress("assemble");
-  const AssemblyRun r = run_assembly(*world, until, [&](double f) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "t=%.0f/%.0f s  docks=%zu", world->time(), until, world->docks().size());
-    progress.update(f, buf);
-  });
+  const AssemblyRun r = run_assembly(
+      *world, until,
+      [&](double f) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "t=%.0f/%.0f s  docks=%zu", world->time(), until, world->docks().size());
+        progress.update(f, buf);
+      },
+      rec ? rec->observer() : std::function<void(const World&)>{});
   progress.done();
+  if (rec) rec->end(*world);
   const std::filesystem::path out(o.out);
   world->canonicalise();  // so that --load continues with the very same bits
   write_file_atomic(out / "world.json", world_to_text(world->state(), config_hash(s)));
@@ -85,7 +99,8 @@ int run(const AssembleOptions& o) {
               world->module_count(), world->time(), m.docks, m.components, m.mean_group_size,
               m.mean_connections_per_module, m.largest_group, r.exploded ? " [EXPLODED]" : "");
   if (r.exploded) std::printf("exploded: %s\n", r.explosion.c_str());
-  std::printf("wrote %s/world.json, metrics.json, metrics.csv\n", o.out.c_str());
+  if (rec) write_file_atomic(out / "trajectory.mlt", rec->encode());
+  std::printf("wrote %s/world.json, metrics.json, metrics.csv%s\n", o.out.c_str(), rec ? ", trajectory.mlt" : "");
   return r.exploded ? kExitFailed : kExitOk;
 }
 }  // namespace
@@ -103,6 +118,10 @@ void add_assemble_command(CLI::App& app, Action& action) {
   cmd->add_option("--delta-max", o->delta_max, "delta_max in degrees (dock.delta_max_deg)");
   cmd->add_option("--load", o->load, "continue from a world file");
   cmd->add_flag("--no-plot", o->no_plot, "skip the gnuplot figure");
+  cmd->add_flag("--record", o->record, "write trajectory.mlt for 'modloco view' (docs/viewer.md)");
+  cmd->add_option("--record-fps", o->record_fps, "frames per simulated second when recording")
+      ->check(CLI::Range(0.01, 10000.0))
+      ->capture_default_str();
   cmd->callback([&action, o] { action = [o] { return run(*o); }; });
 }
 

@@ -47,7 +47,10 @@ class CoverageGrid {
   std::size_t visits_ = 0;
 };
 
-/// run `world` until `until` (s), sampling the metrics; `progress` gets the fraction done
-AssemblyRun run_assembly(World& world, double until, const std::function<void(double)>& progress = {});
+/// run `world` until `until` (s), sampling the metrics; `progress` gets the fraction done. `on_step`, when
+/// given, sees the world after every physics step (a trajectory Recorder); it must not change the world, and
+/// the run takes the very same steps with it as without.
+AssemblyRun run_assembly(World& world, double until, const std::function<void(double)>& progress = {},
+                         const std::function<void(const World&)>& on_step = {});
 
 }  // namespace modloco

@@ -75,7 +75,8 @@ double CoverageGrid::wall_fraction(double band) const {
   return static_cast<double>(near) / r_of_visit_.size();
 }
 
-AssemblyRun run_assembly(World& world, double until, const std::function<void(double)>& progress) {
+AssemblyRun run_assembly(World& world, double until, const std::function<void(double)>& progress,
+                         const std::function<void(const World&)>& on_step) {
   AssemblyRun run;
   const Scenario& s = world.scenario();
   const int n = world.module_count();
@@ -85,7 +86,15 @@ AssemblyRun run_assembly(World& world, double until, const std::function<void(do
   const auto end_step = static_cast<std::uint64_t>(std::llround(until / s.world.step));
   while (world.steps() < end_step && !world.exploded()) {
     const std::uint64_t next = std::min(end_step, (world.steps() / per_sample + 1) * per_sample);
-    world.advance_to(static_cast<double>(next) * s.world.step);
+    if (on_step) {
+      // the loop of advance_to, one step at a time
+      while (world.steps() < next && !world.exploded()) {
+        world.step();
+        on_step(world);
+      }
+    } else {
+      world.advance_to(static_cast<double>(next) * s.world.step);
+    }
     if (world.steps() % per_sample == 0 || world.steps() == end_step)
       run.series.push_back({world.time(), assembly_metrics(n, world.docks())});
     if (progress && until > t0) progress((world.time() - t0) / (until - t0));
