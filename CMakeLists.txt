@@ -52,6 +52,42 @@ set_target_properties(modloco_cli PROPERTIES OUTPUT_NAME modloco)
 target_link_libraries(modloco_cli PRIVATE modloco CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(modloco_cli PRIVATE -Wall -Wextra)
 
+# the HTML replay viewer (viewer/): three.js from npm, bundled by esbuild into one page that is compiled into
+# the binary. Packages are installed into the build tree, so build folders never share a node_modules.
+option(MODLOCO_BUILD_VIEWER "Bundle the offline HTML replay viewer (needs node and npm)" ON)
+set(MODLOCO_VIEWER OFF)
+if(MODLOCO_BUILD_VIEWER)
+  find_program(MODLOCO_NODE node)
+  find_program(MODLOCO_NPM npm)
+  if(MODLOCO_NODE AND MODLOCO_NPM)
+    set(MODLOCO_VIEWER ON)
+  else()
+    message(WARNING "modloco: node or npm not found: the viewer is disabled ('modloco view' will say so)")
+  endif()
+endif()
+if(MODLOCO_VIEWER)
+  set(_vsrc ${PROJECT_SOURCE_DIR}/viewer)
+  set(_vout ${PROJECT_BINARY_DIR}/viewer)
+  file(GLOB _viewer_sources CONFIGURE_DEPENDS ${_vsrc}/src/*)
+  add_custom_command(OUTPUT ${_vout}/node_modules/.modloco-installed
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_vout}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_vsrc}/package.json ${_vsrc}/package-lock.json ${_vout}
+    COMMAND ${MODLOCO_NPM} ci --no-audit --no-fund --loglevel=error
+    COMMAND ${CMAKE_COMMAND} -E touch ${_vout}/node_modules/.modloco-installed
+    WORKING_DIRECTORY ${_vout}
+    DEPENDS ${_vsrc}/package.json ${_vsrc}/package-lock.json
+    COMMENT "viewer: npm ci")
+  add_custom_command(OUTPUT ${_vout}/viewer_assets.cpp ${_vout}/replay_template.html
+    COMMAND ${MODLOCO_NODE} ${_vsrc}/build.mjs --node-modules ${_vout}/node_modules --out ${_vout}
+    DEPENDS ${_vout}/node_modules/.modloco-installed ${_vsrc}/build.mjs ${_viewer_sources}
+    COMMENT "viewer: bundling three.js and the replay page")
+  target_sources(modloco_cli PRIVATE ${_vout}/viewer_assets.cpp)
+  target_compile_definitions(modloco_cli PRIVATE MODLOCO_HAVE_VIEWER=1)
+  message(STATUS "modloco: viewer enabled (node ${MODLOCO_NODE})")
+else()
+  target_compile_definitions(modloco_cli PRIVATE MODLOCO_HAVE_VIEWER=0)
+endif()
+
 install(TARGETS modloco modloco_cli EXPORT modlocoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

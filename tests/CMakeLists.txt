@@ -9,3 +9,12 @@ target_compile_definitions(modloco_tests PRIVATE
   MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MODLOCO_CLI="$<TARGET_FILE:modloco_cli>")
 add_dependencies(modloco_tests modloco_cli)
 gtest_discover_tests(modloco_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# the replay page in headless Chromium (needs the viewer; exit 77 = skipped when Chromium is missing)
+if(MODLOCO_VIEWER)
+  find_program(MODLOCO_CHROMIUM NAMES chromium chromium-browser)
+  add_test(NAME viewer.browser
+    COMMAND ${MODLOCO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer/browser_test.mjs --cli $<TARGET_FILE:modloco_cli>
+            --chromium "$<$<BOOL:${MODLOCO_CHROMIUM}>:${MODLOCO_CHROMIUM}>" --work ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
+  set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()

@@ -1,0 +1,161 @@
+// The replay page in a real browser: a small recorded run, `modloco view`, then headless Chromium plays the page.
+// Checks that the page raised no JavaScript error, that it reports the frame, module and docking counts of the
+// trajectory file, that it played, and that its screenshot shows a rendered scene (many colours in the middle).
+// Usage: node browser_test.mjs --cli MODLOCO --chromium CHROMIUM --work DIR   (exit 77: skipped, no Chromium)
+import { spawnSync } from 'node:child_process';
+import { existsSync, mkdirSync, readFileSync, rmSync } from 'node:fs';
+import { join } from 'node:path';
+import { inflateSync } from 'node:zlib';
+
+const args = process.argv.slice(2);
+const opt = (name) => {
+  const i = args.indexOf(name);
+  return i >= 0 ? args[i + 1] : '';
+};
+const cli = opt('--cli');
+const chromium = opt('--chromium');
+const work = opt('--work');
+if (!chromium || !existsSync(chromium)) {
+  console.log('viewer browser test: skipped, no Chromium (./setup installs it)');
+  process.exit(77);
+}
+
+let passed = 0;
+let failed = 0;
+function check(ok, what) {
+  if (ok) ++passed;
+  else ++failed;
+  console.log((ok ? 'ok      ' : 'FAILED  ') + what);
+}
+function run(cmd, argv, timeoutMs) {
+  const r = spawnSync(cmd, argv, { encoding: 'latin1', timeout: timeoutMs, maxBuffer: 256 << 20 });
+  if (r.error) throw new Error(cmd + ': ' + r.error.message);
+  return r;
+}
+
+// the counts a page should report, read straight from the file's header
+function headerCounts(file) {
+  const b = readFileSync(file);
+  if (b.subarray(0, 8).toString('latin1') !== 'MLTRAJ\r\n') throw new Error(file + ': bad magic');
+  const h = JSON.parse(b.subarray(12, 12 + b.readUInt32LE(8)).toString('utf8'));
+  const ids = new Set();
+  let frames = 0;
+  let docks = 0;
+  for (const s of h.segments) {
+    frames += s.frames;
+    docks += s.events.filter((e) => e.type === 'dock').length;
+    for (const m of s.modules) ids.add(m.id);
+  }
+  return { frames, modules: ids.size, docks };
+}
+
+// a minimal PNG reader (8-bit RGB or RGBA, not interlaced): enough for Chromium's screenshots
+function readPng(file) {
+  const b = readFileSync(file);
+  let at = 8;
+  let width = 0;
+  let height = 0;
+  let channels = 0;
+  const idat = [];
+  while (at < b.length) {
+    const len = b.readUInt32BE(at);
+    const type = b.subarray(at + 4, at + 8).toString('latin1');
+    const data = b.subarray(at + 8, at + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0);
+      height = data.readUInt32BE(4);
+      if (data[8] !== 8 || data[12] !== 0 || (data[9] !== 2 && data[9] !== 6)) throw new Error('unsupported PNG');
+      channels = data[9] === 6 ? 4 : 3;
+    } else if (type === 'IDAT') {
+      idat.push(data);
+    }
+    at += 12 + len;
+  }
+  const raw = inflateSync(Buffer.concat(idat));
+  const stride = width * channels;
+  const px = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; ++y) {
+    const filter = raw[y * (stride + 1)];
+    for (let x = 0; x < stride; ++x) {
+      const v = raw[y * (stride + 1) + 1 + x];
+      const a = x >= channels ? px[y * stride + x - channels] : 0;
+      const up = y > 0 ? px[(y - 1) * stride + x] : 0;
+      const c = x >= channels && y > 0 ? px[(y - 1) * stride + x - channels] : 0;
+      let p = 0;
+      if (filter === 1) p = a;
+      else if (filter === 2) p = up;
+      else if (filter === 3) p = (a + up) >> 1;
+      else if (filter === 4) {
+        const q = a + up - c;
+        const pa = Math.abs(q - a);
+        const pb = Math.abs(q - up);
+        const pc = Math.abs(q - c);
+        p = pa <= pb && pa <= pc ? a : pb <= pc ? up : c;
+      }
+      px[y * stride + x] = (v + p) & 255;
+    }
+  }
+  return { width, height, channels, px };
+}
+
+rmSync(work, { recursive: true, force: true });
+mkdirSync(work, { recursive: true });
+const runDir = join(work, 'run');
+
+// a small arena and lenient docking, so that the six modules meet and dock within seconds
+const rec = run(cli, ['assemble', '--modules', '6', '--time', '4', '--seed', '2', '--no-plot', '--record',
+  '--set', 'world.arena_radius=0.15', '--set', 'assembly.min_spacing=0.07', '--dmax', '0.5', '--lmax', '0.8',
+  '--delta-max', '15', '--out', runDir], 120000);
+check(rec.status === 0, 'assemble --record exits 0' + (rec.status ? ': ' + rec.stderr : ''));
+const view = run(cli, ['view', runDir], 60000);
+check(view.status === 0, 'view exits 0' + (view.status ? ': ' + view.stderr : ''));
+const page = join(runDir, 'replay.html');
+const expected = headerCounts(join(runDir, 'trajectory.mlt'));
+check(expected.frames === 123 && expected.modules === 6, 'the file has 123 frames of 6 modules (found ' +
+  expected.frames + ' of ' + expected.modules + ')');
+check(expected.docks >= 1, 'the run docked at least once (' + expected.docks + '; if the physics changed, pick a seed that docks)');
+const html = readFileSync(page, 'latin1');
+check(!/src=["']https?:|href=["']https?:|import\(["']https?:/.test(html), 'the page loads nothing from the network');
+
+const shot = join(work, 'shot.png');
+const browser = run(chromium, ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
+  '--disable-background-networking', '--enable-unsafe-swiftshader', '--use-angle=swiftshader',
+  '--user-data-dir=' + join(work, 'profile'), '--window-size=800,600', '--virtual-time-budget=6000',
+  '--screenshot=' + shot, '--dump-dom', 'file://' + page], 120000);
+const dom = browser.stdout || '';
+const tag = (dom.match(/<output id="status"[^>]*>/) || [''])[0];
+const attr = (name) => {
+  const m = tag.match(new RegExp('data-' + name + '="([^"]*)"'));
+  return m ? m[1] : undefined;
+};
+check(tag !== '', 'the page has its status element');
+check(attr('state') === 'ready', 'the page is ready (state ' + attr('state') + ')');
+check(attr('errors') === '0', 'no JavaScript error (' + attr('errors') + ')');
+const errorText = (dom.match(/<div id="error"[^>]*>([^<]*)</) || ['', ''])[1];
+check(errorText === '', 'no error shown' + (errorText ? ': ' + errorText.slice(0, 300) : ''));
+check(attr('frames') === String(expected.frames), 'frames ' + attr('frames') + ' = ' + expected.frames);
+check(attr('modules') === String(expected.modules), 'modules ' + attr('modules') + ' = ' + expected.modules);
+check(attr('docks') === String(expected.docks), 'docking events ' + attr('docks') + ' = ' + expected.docks);
+check(Number(attr('rendered')) >= 2 && Number(attr('time')) > 0,
+  'it played (' + attr('rendered') + ' renders, t = ' + attr('time') + ' s)');
+
+if (existsSync(shot)) {
+  const img = readPng(shot);
+  // the middle of the 3-D view, clear of the text overlays and of the control bar
+  const colours = new Set();
+  const x0 = Math.floor(img.width * 0.25);
+  const x1 = Math.floor(img.width * 0.75);
+  const y0 = Math.floor(img.height * 0.2);
+  const y1 = Math.floor(img.height * 0.7);
+  for (let y = y0; y < y1; ++y)
+    for (let x = x0; x < x1; ++x) {
+      const i = (y * img.width + x) * img.channels;
+      colours.add((img.px[i] << 16) | (img.px[i + 1] << 8) | img.px[i + 2]);
+    }
+  check(img.width === 800 && colours.size >= 12, 'the screenshot shows a scene (' + colours.size + ' colours in its middle)');
+} else {
+  check(false, 'Chromium wrote a screenshot' + (browser.stderr ? ': ' + browser.stderr.slice(-400) : ''));
+}
+
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
