@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "modloco/config.hpp"
+#include "modloco/files.hpp"
 #include "modloco/version.hpp"
 
 int main(int argc, char** argv) {
@@ -23,6 +24,9 @@ int main(int argc, char** argv) {
   try {
     return action ? action() : 0;
   } catch (const modloco::ConfigError& e) {
+    std::cerr << "modloco: " << e.what() << "\n";
+    return modloco::cli::kExitBadInput;
+  } catch (const modloco::OutputDirError& e) {
     std::cerr << "modloco: " << e.what() << "\n";
     return modloco::cli::kExitBadInput;
   } catch (const std::exception& e) {

@@ -15,6 +15,10 @@
 
 namespace modloco {
 
+namespace detail {
+struct WorldAccess;  // the engine handles, for benchmarks that compare with a bare ODE loop (src/physics)
+}
+
 /// pose and velocities of one rigid body
 struct BodyState {
   Pose pose;
@@ -127,6 +131,7 @@ class World {
   const Scenario& scenario() const;
 
  private:
+  friend struct detail::WorldAccess;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

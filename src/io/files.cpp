@@ -42,14 +42,22 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view data)
     ::unlink(tmp.c_str());
     fail(path, "cannot rename into place");
   }
+  // make the rename itself durable: flush the folder's entry
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
 }
 
 void prepare_output_dir(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir.string() + ": cannot create output folder: " + ec.message());
-  if (!std::filesystem::is_directory(dir)) throw std::runtime_error(dir.string() + ": exists and is not a folder");
-  if (::access(dir.c_str(), W_OK) != 0) fail(dir, "output folder is not writable");
+  if (ec) throw OutputDirError(dir.string() + ": cannot create output folder: " + ec.message());
+  if (!std::filesystem::is_directory(dir)) throw OutputDirError(dir.string() + ": exists and is not a folder");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw OutputDirError(dir.string() + ": output folder is not writable: " + std::strerror(errno));
 }
 
 std::string read_file(const std::filesystem::path& path) {

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "modloco/docking.hpp"
+#include "physics/world_access.hpp"
 
 namespace modloco {
 
@@ -722,3 +723,8 @@ WorldState World::state() const {
 }
 
 }  // namespace modloco
+
+namespace modloco::detail {
+dWorldID WorldAccess::ode_world(World& w) { return w.impl_->world; }
+dSpaceID WorldAccess::ode_space(World& w) { return w.impl_->space; }
+}  // namespace modloco::detail

@@ -121,3 +121,14 @@ TEST(AssembleCli, BadFlagValuesAndWorldFilesExitTwoAndWriteNothing) {
     EXPECT_FALSE(fs::exists(out)) << c.args;
   }
 }
+
+TEST(AssembleCli, UnusableOutputFolderExitsTwo) {
+  const fs::path dir = scratch("unusable");
+  write(dir / "a_file", "keep me");
+  for (const fs::path out : {dir / "a_file", dir / "a_file" / "below"}) {
+    const Result r = run("assemble --modules 2 --time 0.1 --out " + out.string());
+    EXPECT_EQ(r.code, 2) << out << ": " << r.output;
+    EXPECT_NE(r.output.find(out.string()), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(slurp(dir / "a_file"), "keep me");
+}
