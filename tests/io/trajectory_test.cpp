@@ -1,6 +1,8 @@
 // Trajectories: recording leaves a run's bits alone, frames and docking events land where they should, the file
 // round-trips, and every kind of damaged file is refused with a TrajectoryError.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <cstring>

@@ -1,5 +1,7 @@
 // modloco view: the page it writes embeds the trajectory and the bundled viewer, and bad input is refused.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>

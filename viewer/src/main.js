@@ -161,7 +161,9 @@ function start() {
   const flashGeom = new THREE.RingGeometry(0.55, 1, 48);
   const flashes = [];
   for (let i = 0; i < FLASH_POOL; ++i) {
-    const m = new THREE.Mesh(flashGeom, new THREE.MeshBasicMaterial({ color: 0xffa000, transparent: true, side: THREE.DoubleSide, depthWrite: false }));
+    // drawn over everything: a dock forms between bodies that would otherwise hide it
+    const m = new THREE.Mesh(flashGeom, new THREE.MeshBasicMaterial({ color: 0xff8c00, transparent: true, side: THREE.DoubleSide, depthWrite: false, depthTest: false }));
+    m.renderOrder = 10;
     m.visible = false;
     scene.add(m);
     flashes.push(m);
