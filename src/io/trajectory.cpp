@@ -24,7 +24,7 @@ constexpr int kVersion = 1;
 constexpr int kPoseValues = 7;                     // x y z qw qx qy qz
 constexpr std::int64_t kMaxQuantum = 1LL << 30;    // |value / unit| bound
 constexpr std::size_t kMaxModules = 100000;
-constexpr std::size_t kMaxHeader = 256u << 20;
+constexpr std::size_t kMaxHeader = 64u << 20;
 constexpr double kMaxDeflateRatio = 1032;          // deflate never expands data more than this
 constexpr double kMaxCoordinate = 1e7;             // m: refuse absurd header geometry
 
@@ -142,18 +142,34 @@ std::string inflate_block(std::string_view data, const json& where, const std::s
   if (static_cast<double>(expected) > kMaxDeflateRatio * static_cast<double>(bytes) + 1024 ||
       expected > std::numeric_limits<uLong>::max() / 2)
     Reader::fail(path, "claims " + std::to_string(expected) + " bytes from a block of " + std::to_string(bytes));
-  std::string out(expected, '\0');
-  uLongf out_n = static_cast<uLongf>(expected);
-  uLong in_n = static_cast<uLong>(bytes);
-  const int rc = uncompress2(reinterpret_cast<Bytef*>(out.data()), &out_n,
-                             reinterpret_cast<const Bytef*>(data.data() + offset), &in_n);
-  if (rc == Z_BUF_ERROR && out_n == expected)
-    Reader::fail(path, "its zlib stream does not end after the " + std::to_string(expected) + " bytes its frames need");
-  if (rc == Z_BUF_ERROR) Reader::fail(path, "truncated zlib stream (" + std::to_string(out_n) + " of " + std::to_string(expected) + " bytes)");
-  if (rc != Z_OK) Reader::fail(path, rc == Z_DATA_ERROR ? "corrupt zlib stream" : "zlib error " + std::to_string(rc));
-  if (out_n != expected)
-    Reader::fail(path, "inflates to " + std::to_string(out_n) + " bytes, expected " + std::to_string(expected));
-  if (in_n != bytes) Reader::fail(path, "has " + std::to_string(bytes - in_n) + " stray bytes after its zlib stream");
+  if (bytes > std::numeric_limits<uInt>::max()) Reader::fail(path, "block larger than 4 GiB");
+  z_stream zs{};
+  if (inflateInit(&zs) != Z_OK) Reader::fail(path, "zlib cannot start");
+  struct Ender {
+    z_stream* z;
+    ~Ender() { inflateEnd(z); }
+  } ender{&zs};
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data() + offset));
+  zs.avail_in = static_cast<uInt>(bytes);
+  // grow the output as data really comes, so a stream that claims much and holds little costs little memory
+  std::string out(static_cast<std::size_t>(std::min<std::uint64_t>(expected, 1u << 20)), '\0');
+  for (;;) {
+    if (zs.total_out == out.size() && out.size() < expected)
+      out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(expected, 2 * static_cast<std::uint64_t>(out.size()))));
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + zs.total_out);
+    zs.avail_out = static_cast<uInt>(std::min<std::uint64_t>(out.size() - zs.total_out, 1u << 30));
+    const int rc = inflate(&zs, Z_NO_FLUSH);
+    if (rc == Z_STREAM_END) break;
+    if (rc == Z_OK) continue;
+    if (rc == Z_BUF_ERROR && zs.avail_out == 0 && zs.total_out == expected)
+      Reader::fail(path, "its zlib stream does not end after the " + std::to_string(expected) + " bytes its frames need");
+    if (rc == Z_BUF_ERROR && zs.avail_in == 0)
+      Reader::fail(path, "truncated zlib stream (" + std::to_string(zs.total_out) + " of " + std::to_string(expected) + " bytes)");
+    Reader::fail(path, rc == Z_DATA_ERROR ? "corrupt zlib stream" : "zlib error " + std::to_string(rc));
+  }
+  if (zs.total_out != expected)
+    Reader::fail(path, "inflates to " + std::to_string(zs.total_out) + " bytes, expected " + std::to_string(expected));
+  if (zs.avail_in != 0) Reader::fail(path, "has " + std::to_string(zs.avail_in) + " stray bytes after its zlib stream");
   return out;
 }
 

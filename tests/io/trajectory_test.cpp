@@ -240,7 +240,9 @@ TEST(Trajectory, RefusesDamagedFiles) {
   expect_refused(with_header(good, [](auto& h) { h["version"] = 2; }), "version 2 is not supported");
   expect_refused(with_header(good, [](auto& h) { h.erase("fps"); }), "fps: missing");
   expect_refused(with_header(good, [](auto& h) { h["pos_unit"] = -1; }), "pos_unit: out of range");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 5; }), "segments[0].times");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 5; }), "segments[0].times: inflates to 32 bytes, expected 40");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["poses"]["bytes"] = h["segments"][0]["poses"]["bytes"].template get<int>() - 9; }),
+                 "segments[0].poses: truncated zlib stream");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 3; }), "does not end");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = -3; }), "frames: out of range");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 4000000000; }), "claims");

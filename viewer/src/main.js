@@ -8,7 +8,7 @@ const PALETTE = [0xe6194b, 0x3cb44b, 0x4363d8, 0xf58231, 0x911eb4, 0x42d4f4, 0xf
   0x800000, 0x000075, 0xffe119, 0x808000];
 const SINGLE = 0xb9bec7;
 const WHEEL = 0x3a3d42;
-const FLASH_WALL_SECONDS = 1.2;  // a docking flash lasts this long on screen at any speed
+const FLASH_WALL_SECONDS = 1.2;  // a docking flash lasts this long on screen at any speed above 0.25x
 const FLASH_POOL = 24;
 
 const $ = (id) => document.getElementById(id);
@@ -208,6 +208,9 @@ function start() {
     if (e.code === 'ArrowLeft') now = Math.max(0, now - 1);
   });
 
+  // how long a flash lasts in simulated seconds
+  const flashSpan = () => FLASH_WALL_SECONDS * Math.max(speed, 0.25);
+
   // timeline: segment bands and a tick per docking event; ticks just passed glow
   const tl = $('timeline');
   const tctx = tl.getContext('2d');
@@ -225,11 +228,11 @@ function start() {
         tctx.font = '10px sans-serif';
         tctx.fillText(s.name, x(s.offset) + 3, 10);
       }
-      const window = FLASH_WALL_SECONDS * speed;
+      const flash = flashSpan();
       for (const e of s.events) {
         const g = s.offset + e.time - s.t0;
         const age = i === segIndex ? local - e.time : (i < segIndex ? Infinity : -1);
-        const lit = age >= 0 && age < window;
+        const lit = age >= 0 && age < flash;
         tctx.fillStyle = e.type === 'dock' ? (lit ? '#ff7b00' : '#d48a2c') : '#7a3fbf';
         const tw = lit ? 4 : 2;
         tctx.fillRect(x(g) - tw / 2, lit ? 0 : h * 0.3, tw, lit ? h : h * 0.7);
@@ -294,15 +297,15 @@ function start() {
     const gs = s.groupState[lastAtOrBefore(s.groupFrames, f)];
     // recently docked modules glow
     const glow = new Map();
-    const window = FLASH_WALL_SECONDS * Math.max(speed, 0.25);
-    let firstRecent = lastAtOrBefore(s.eventTimes, local - window);
+    const flash = flashSpan();
+    const firstRecent = lastAtOrBefore(s.eventTimes, local - flash);
     let used = 0;
     for (let k = firstRecent; k < s.events.length; ++k) {
       const e = s.events[k];
       const age = local - e.time;
       if (age < 0) break;
-      if (age >= window || e.type !== 'dock') continue;
-      const fade = 1 - age / window;
+      if (age >= flash || e.type !== 'dock') continue;
+      const fade = 1 - age / flash;
       for (const end of [e.a, e.b]) glow.set(end.module, Math.max(glow.get(end.module) || 0, fade));
       if (used < flashes.length) {
         const m = flashes[used++];
