@@ -50,18 +50,21 @@ struct ViewOptions {
 
 int run(const ViewOptions& o) {
   const std::filesystem::path dir(o.run_dir);
-  const std::filesystem::path in = o.trajectory.empty() ? dir / "trajectory.mlt" : std::filesystem::path(o.trajectory);
+  const std::filesystem::path in =
+      o.trajectory.empty() ? dir / "trajectory.mlt" : std::filesystem::path(o.trajectory);
   const std::filesystem::path out = o.out.empty() ? dir / "replay.html" : std::filesystem::path(o.out);
   if (!viewer_available()) {
-    std::cerr << "modloco: the viewer was not built (npm was missing when this program was configured); install "
-                 "npm and rebuild\n";
+    std::cerr
+        << "modloco: the viewer was not built (npm was missing when this program was configured); install "
+           "npm and rebuild\n";
     return kExitFailed;
   }
   std::string bytes;
   try {
     bytes = read_file(in);
   } catch (const std::exception& e) {
-    std::cerr << "modloco: " << e.what() << (o.trajectory.empty() ? " (was the run made with --record?)" : "") << "\n";
+    std::cerr << "modloco: " << e.what() << (o.trajectory.empty() ? " (was the run made with --record?)" : "")
+              << "\n";
     return kExitBadInput;
   }
   std::string page;
@@ -86,7 +89,9 @@ int run(const ViewOptions& o) {
 
 }  // namespace
 
-bool viewer_available() { return MODLOCO_HAVE_VIEWER != 0; }
+bool viewer_available() {
+  return MODLOCO_HAVE_VIEWER != 0;
+}
 
 std::string replay_html(std::string_view trajectory_bytes) {
   decode_trajectory(trajectory_bytes);  // refuse a bad file here rather than in the browser
@@ -106,9 +111,12 @@ std::string replay_html(std::string_view trajectory_bytes) {
 
 void add_view_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<ViewOptions>();
-  auto* cmd = app.add_subcommand("view", "write RUN_DIR/replay.html: an offline 3-D replay of a recorded run");
-  cmd->add_option("run_dir", o->run_dir, "a run folder holding trajectory.mlt (assemble --record)")->required();
-  cmd->add_option("--trajectory", o->trajectory, "read this trajectory file instead of RUN_DIR/trajectory.mlt");
+  auto* cmd =
+      app.add_subcommand("view", "write RUN_DIR/replay.html: an offline 3-D replay of a recorded run");
+  cmd->add_option("run_dir", o->run_dir, "a run folder holding trajectory.mlt (assemble --record)")
+      ->required();
+  cmd->add_option("--trajectory", o->trajectory,
+                  "read this trajectory file instead of RUN_DIR/trajectory.mlt");
   cmd->add_option("--out", o->out, "write the page here instead of RUN_DIR/replay.html");
   cmd->callback([&action, o] { action = [o] { return run(*o); }; });
 }

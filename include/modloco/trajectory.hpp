@@ -21,9 +21,10 @@ class World;
 
 /// how a Recorder samples and how finely the file stores poses
 struct RecordSettings {
-  double fps = 30;                  ///< frames per second of simulated time; a frame every round(1/(fps step)) steps, at least 1
-  double pos_unit = 1e-5;           ///< position quantum in the file (m); 10 um, far below a pixel
-  double quat_unit = 1.0 / 16384;   ///< quaternion component quantum in the file (1)
+  /// frames per second of simulated time: a frame every max(1, round(1 / (fps step))) steps
+  double fps = 30;
+  double pos_unit = 1e-5;          ///< position quantum in the file (m); 10 um, far below a pixel
+  double quat_unit = 1.0 / 16384;  ///< quaternion component quantum in the file (1)
 };
 
 /// what a viewer needs to draw one module (m)
@@ -35,17 +36,17 @@ ModuleShape module_shape(const ModuleParams& m);
 
 /// one module of a segment, in the order of its bodies in a frame
 struct TrajectoryModule {
-  int id = 0;         ///< the id shown (by default its index in the World)
-  bool legs = true;   ///< its frames carry the two wheels too
+  int id = 0;        ///< the id shown (by default its index in the World)
+  bool legs = true;  ///< its frames carry the two wheels too
 };
 
 /// a dock that formed (or, should the physics ever break one, went away)
 struct DockEvent {
-  bool formed = true;    ///< false: an undocking
-  double time = 0;       ///< simulated time it happened (s)
+  bool formed = true;       ///< false: an undocking
+  double time = 0;          ///< simulated time it happened (s)
   std::uint32_t frame = 0;  ///< the first frame of the segment at or after it
-  FaceRef a, b;          ///< module members are shown ids
-  Vec3 where{0, 0, 0};   ///< world position of the dock: the centre of face a when seen (m)
+  FaceRef a, b;             ///< module members are shown ids
+  Vec3 where{0, 0, 0};      ///< world position of the dock: the centre of face a when seen (m)
 };
 
 /// group membership from `frame` on, until the next change
@@ -55,14 +56,14 @@ struct GroupChange {
 };
 
 struct TrajectorySegment {
-  std::string name;                 ///< "assembly", "gait", ...
+  std::string name;  ///< "assembly", "gait", ...
   ModuleShape shape;
-  double arena_radius = 0;          ///< inner radius of the circular wall (m); 0: no wall
-  double wall_height = 0;           ///< m
-  double step = 0.001;              ///< physics step (s)
+  double arena_radius = 0;  ///< inner radius of the circular wall (m); 0: no wall
+  double wall_height = 0;   ///< m
+  double step = 0.001;      ///< physics step (s)
   std::uint32_t steps_per_frame = 1;
   std::vector<TrajectoryModule> modules;
-  std::vector<double> times;        ///< simulated time of each frame (s), non-decreasing
+  std::vector<double> times;  ///< simulated time of each frame (s), non-decreasing
   /// per frame, per module, per body (long, short, then left and right wheel when it has legs):
   /// x y z (m), qw qx qy qz
   std::vector<float> poses;
@@ -77,8 +78,8 @@ struct TrajectorySegment {
 };
 
 struct Trajectory {
-  std::string program;              ///< "modloco 0.1.0"
-  std::string config_hash;          ///< of the scenario that made it, when known
+  std::string program;      ///< "modloco 0.1.0"
+  std::string config_hash;  ///< of the scenario that made it, when known
   RecordSettings settings;
   std::vector<TrajectorySegment> segments;
 };
@@ -89,8 +90,9 @@ class TrajectoryError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// the file form (docs/viewer.md); poses are rounded to the settings' quanta. Throws std::invalid_argument for
-/// a trajectory that cannot be stored (inconsistent sizes, a non-finite value, a position beyond 2^30 quanta (10 km at 10 um)).
+/// the file form (docs/viewer.md); poses are rounded to the settings' quanta. Throws std::invalid_argument
+/// for a trajectory that cannot be stored (inconsistent sizes, a non-finite value, a position beyond 2^30
+/// quanta (10 km at 10 um)).
 std::string encode_trajectory(const Trajectory& t);
 /// parse and validate a file's bytes; throws TrajectoryError naming the problem
 Trajectory decode_trajectory(std::string_view bytes);

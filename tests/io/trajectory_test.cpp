@@ -1,5 +1,7 @@
-// Trajectories: recording leaves a run's bits alone, frames and docking events land where they should, the file
-// round-trips, and every kind of damaged file is refused with a TrajectoryError.
+// Trajectories: recording leaves a run's bits alone, frames and docking events land where they should, the
+// file round-trips, and every kind of damaged file is refused with a TrajectoryError.
+#include "modloco/trajectory.hpp"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,7 +13,6 @@
 
 #include "modloco/assembly.hpp"
 #include "modloco/files.hpp"
-#include "modloco/trajectory.hpp"
 
 using namespace modloco;
 
@@ -85,7 +86,8 @@ HandRun hand_run() {
 // the bytes of a file with its header replaced by `edit(header)`; the data section kept
 std::string with_header(const std::string& file, const std::function<void(nlohmann::json&)>& edit) {
   std::uint32_t n = 0;
-  for (int i = 0; i < 4; ++i) n |= static_cast<std::uint32_t>(static_cast<unsigned char>(file[8 + i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    n |= static_cast<std::uint32_t>(static_cast<unsigned char>(file[8 + i])) << (8 * i);
   nlohmann::json h = nlohmann::json::parse(file.substr(12, n));
   edit(h);
   const std::string text = h.dump();
@@ -195,8 +197,8 @@ TEST(Trajectory, RecorderRejectsBadSettings) {
   EXPECT_THROW(Recorder(RecordSettings{.pos_unit = -1}), std::invalid_argument);
   auto w = make_assembly_world(small_scene());
   Recorder rec;
-  EXPECT_THROW(rec.begin(*w, "x", {0, 1}), std::invalid_argument);               // 2 ids for 6 modules
-  EXPECT_THROW(rec.begin(*w, "x", {0, 1, 2, 3, 4, 4}), std::invalid_argument);   // repeated
+  EXPECT_THROW(rec.begin(*w, "x", {0, 1}), std::invalid_argument);              // 2 ids for 6 modules
+  EXPECT_THROW(rec.begin(*w, "x", {0, 1, 2, 3, 4, 4}), std::invalid_argument);  // repeated
 }
 
 TEST(Trajectory, RoundTripWithinAQuantum) {
@@ -240,21 +242,35 @@ TEST(Trajectory, RefusesDamagedFiles) {
   expect_refused(with_header(good, [](auto& h) { h["version"] = 2; }), "version 2 is not supported");
   expect_refused(with_header(good, [](auto& h) { h.erase("fps"); }), "fps: missing");
   expect_refused(with_header(good, [](auto& h) { h["pos_unit"] = -1; }), "pos_unit: out of range");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 5; }), "segments[0].times: inflates to 32 bytes, expected 40");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["poses"]["bytes"] = h["segments"][0]["poses"]["bytes"].template get<int>() - 9; }),
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 5; }),
+                 "segments[0].times: inflates to 32 bytes, expected 40");
+  expect_refused(with_header(good,
+                             [](auto& h) {
+                               h["segments"][0]["poses"]["bytes"] =
+                                   h["segments"][0]["poses"]["bytes"].template get<int>() - 9;
+                             }),
                  "segments[0].poses: truncated zlib stream");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 3; }), "does not end");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = -3; }), "frames: out of range");
   expect_refused(with_header(good, [](auto& h) { h["segments"][0]["frames"] = 4000000000; }), "claims");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["poses"]["offset"] = 1 << 30; }), "runs past the end");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["modules"][1]["id"] = 10; }), "appears twice");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["modules"][1]["legs"] = 1; }), "expected true or false");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["a"]["module"] = 3; }), "not in the segment");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["b"]["face"] = "top"; }), "unknown face 'top'");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["frame"] = 9; }), "events[0].frame: out of range");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["groups"][1]["labels"].erase(0); }), "2 labels for 3 modules");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["groups"][0]["frame"] = 1; }), "at frame 0");
-  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["step"] = "fast"; }), "expected a number, found string");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["poses"]["offset"] = 1 << 30; }),
+                 "runs past the end");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["modules"][1]["id"] = 10; }),
+                 "appears twice");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["modules"][1]["legs"] = 1; }),
+                 "expected true or false");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["a"]["module"] = 3; }),
+                 "not in the segment");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["b"]["face"] = "top"; }),
+                 "unknown face 'top'");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["events"][0]["frame"] = 9; }),
+                 "events[0].frame: out of range");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["groups"][1]["labels"].erase(0); }),
+                 "2 labels for 3 modules");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["groups"][0]["frame"] = 1; }),
+                 "at frame 0");
+  expect_refused(with_header(good, [](auto& h) { h["segments"][0]["step"] = "fast"; }),
+                 "expected a number, found string");
   expect_refused(good.substr(0, good.size() - 5), "");
 }
 
@@ -282,8 +298,9 @@ TEST(Trajectory, NeverAcceptsGarbageSilently) {
 
 TEST(Trajectory, AssembleRecordWritesAFile) {
   const auto dir = std::filesystem::temp_directory_path() / ("modloco_rec_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(MODLOCO_CLI) + " assemble --modules 4 --time 1 --seed 2 --no-plot --record --out " +
-                          dir.string() + " > /dev/null";
+  const std::string cmd = std::string(MODLOCO_CLI) +
+                          " assemble --modules 4 --time 1 --seed 2 --no-plot --record --out " + dir.string() +
+                          " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const Trajectory t = decode_trajectory(read_file(dir / "trajectory.mlt"));
   ASSERT_EQ(t.segments.size(), 1u);
@@ -292,7 +309,8 @@ TEST(Trajectory, AssembleRecordWritesAFile) {
   EXPECT_DOUBLE_EQ(t.segments[0].times.back(), 1.0);
   EXPECT_EQ(t.program.rfind("modloco ", 0), 0u);
   EXPECT_EQ(t.config_hash.size(), 16u);
-  const std::string bad = std::string(MODLOCO_CLI) + " assemble --time 1 --record-fps 0 --out " + dir.string() + " 2> /dev/null";
+  const std::string bad =
+      std::string(MODLOCO_CLI) + " assemble --time 1 --record-fps 0 --out " + dir.string() + " 2> /dev/null";
   EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);
   std::filesystem::remove_all(dir);
 }

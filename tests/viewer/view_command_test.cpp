@@ -35,7 +35,8 @@ TEST_F(ViewTest, WritesOneSelfContainedPage) {
   EXPECT_EQ(page.rfind("<!doctype html>", 0), 0u);
   EXPECT_EQ(page.find("@MODLOCO_"), std::string::npos);  // both placeholders filled
   // the data: base64 of the file, which starts with the magic "MLTRAJ\r\n"
-  EXPECT_NE(page.find("<script id=\"trajectory\" type=\"application/octet-stream\">TUxUUkFKDQ"), std::string::npos);
+  EXPECT_NE(page.find("<script id=\"trajectory\" type=\"application/octet-stream\">TUxUUkFKDQ"),
+            std::string::npos);
   EXPECT_NE(page.find("WebGLRenderer"), std::string::npos);  // three.js itself is inside
   EXPECT_EQ(page.find("<script src"), std::string::npos);
   // --out writes elsewhere
@@ -45,7 +46,8 @@ TEST_F(ViewTest, WritesOneSelfContainedPage) {
 
 TEST_F(ViewTest, RefusesMissingAndDamagedTrajectories) {
   fs::create_directories(dir);
-  std::ofstream(dir / "trajectory.mlt") << std::string("MLTRAJ\r\n\x05\0\0\0{\"a\":", 17);  // header cut short
+  std::ofstream(dir / "trajectory.mlt")
+      << std::string("MLTRAJ\r\n\x05\0\0\0{\"a\":", 17);  // header cut short
   const int rc = cli("view " + dir.string());
   if (rc == 1) GTEST_SKIP() << "viewer not built";
   EXPECT_EQ(rc, 2);
