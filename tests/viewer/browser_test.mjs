@@ -1,9 +1,10 @@
 // The replay page in a real browser: a small recorded run, `modloco view`, then headless Chromium plays the page.
 // Checks that the page raised no JavaScript error, that it reports the frame, module and docking counts of the
 // trajectory file, that it played, and that its screenshot shows a rendered scene (many colours in the middle).
+// A second page holds two segments (the run, then a wheel-less one) and must play from the first into the second.
 // Usage: node browser_test.mjs --cli MODLOCO --chromium CHROMIUM --work DIR   (exit 77: skipped, no Chromium)
 import { spawnSync } from 'node:child_process';
-import { existsSync, mkdirSync, readFileSync, rmSync } from 'node:fs';
+import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { inflateSync } from 'node:zlib';
 
@@ -47,6 +48,24 @@ function headerCounts(file) {
     for (const m of s.modules) ids.add(m.id);
   }
   return { frames, modules: ids.size, docks };
+}
+
+// one file holding the segments of both: b's blocks move behind a's data
+function mergeTrajectories(fileA, fileB, out) {
+  const parts = [fileA, fileB].map((f) => {
+    const b = readFileSync(f);
+    const n = b.readUInt32LE(8);
+    return { header: JSON.parse(b.subarray(12, 12 + n).toString('utf8')), data: b.subarray(12 + n) };
+  });
+  const [a, b] = parts;
+  for (const s of b.header.segments) {
+    for (const key of ['times', 'poses']) if (s[key]) s[key].offset += a.data.length;
+    a.header.segments.push(s);
+  }
+  const text = Buffer.from(JSON.stringify(a.header), 'utf8');
+  const len = Buffer.alloc(4);
+  len.writeUInt32LE(text.length);
+  writeFileSync(out, Buffer.concat([Buffer.from('MLTRAJ\r\n', 'latin1'), len, text, a.data, b.data]));
 }
 
 // a minimal PNG reader (8-bit RGB or RGBA, not interlaced): enough for Chromium's screenshots
@@ -114,30 +133,60 @@ const expected = headerCounts(join(runDir, 'trajectory.mlt'));
 check(expected.frames === 123 && expected.modules === 6, 'the file has 123 frames of 6 modules (found ' +
   expected.frames + ' of ' + expected.modules + ')');
 check(expected.docks >= 1, 'the run docked at least once (' + expected.docks + '; if the physics changed, pick a seed that docks)');
+
+// a second segment, as a demo would append one: three modules without wheels, shown as ids 0..2 again
+const runDir2 = join(work, 'run2');
+const rec2 = run(cli, ['assemble', '--modules', '3', '--time', '1', '--seed', '5', '--no-plot', '--record',
+  '--set', 'world.arena_radius=0.15', '--set', 'assembly.legs=false', '--out', runDir2], 120000);
+check(rec2.status === 0, 'a second assemble --record exits 0' + (rec2.status ? ': ' + rec2.stderr : ''));
+const merged = join(work, 'two.mlt');
+mergeTrajectories(join(runDir, 'trajectory.mlt'), join(runDir2, 'trajectory.mlt'), merged);
+const page2 = join(work, 'two.html');
+const view2 = run(cli, ['view', runDir, '--trajectory', merged, '--out', page2], 60000);
+check(view2.status === 0, 'view accepts the two-segment file' + (view2.status ? ': ' + view2.stderr : ''));
+const expected2 = headerCounts(merged);
+
 const html = readFileSync(page, 'latin1');
 check(!/src=["']https?:|href=["']https?:|import\(["']https?:/.test(html), 'the page loads nothing from the network');
 
+// open a page in headless Chromium; its DOM once the virtual time budget is spent, and a screenshot
+function openPage(file, hash, shot) {
+  const browser = run(chromium, ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
+    '--disable-background-networking', '--enable-unsafe-swiftshader', '--use-angle=swiftshader',
+    '--user-data-dir=' + join(work, 'profile'), '--window-size=800,600', '--virtual-time-budget=6000',
+    '--screenshot=' + shot, '--dump-dom', 'file://' + file + hash], 120000);
+  const dom = browser.stdout || '';
+  const tag = (dom.match(/<output id="status"[^>]*>/) || [''])[0];
+  const attr = (name) => {
+    const m = tag.match(new RegExp('data-' + name + '="([^"]*)"'));
+    return m ? m[1] : undefined;
+  };
+  const errorText = (dom.match(/<div id="error"[^>]*>([^<]*)</) || ['', ''])[1];
+  return { tag, attr, errorText, stderr: browser.stderr || '' };
+}
+
+function checkPage(name, p, want) {
+  check(p.tag !== '', name + ': the page has its status element');
+  check(p.attr('state') === 'ready', name + ': ready (state ' + p.attr('state') + ')');
+  check(p.attr('errors') === '0', name + ': no JavaScript error (' + p.attr('errors') + ')');
+  check(p.errorText === '', name + ': no error shown' + (p.errorText ? ': ' + p.errorText.slice(0, 300) : ''));
+  check(p.attr('frames') === String(want.frames), name + ': frames ' + p.attr('frames') + ' = ' + want.frames);
+  check(p.attr('modules') === String(want.modules), name + ': modules ' + p.attr('modules') + ' = ' + want.modules);
+  check(p.attr('docks') === String(want.docks), name + ': docking events ' + p.attr('docks') + ' = ' + want.docks);
+  check(Number(p.attr('rendered')) >= 2 && Number(p.attr('time')) > Number(want.from || 0),
+    name + ': it played (' + p.attr('rendered') + ' renders, t = ' + p.attr('time') + ' s)');
+}
+
 const shot = join(work, 'shot.png');
-const browser = run(chromium, ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
-  '--disable-background-networking', '--enable-unsafe-swiftshader', '--use-angle=swiftshader',
-  '--user-data-dir=' + join(work, 'profile'), '--window-size=800,600', '--virtual-time-budget=6000',
-  '--screenshot=' + shot, '--dump-dom', 'file://' + page], 120000);
-const dom = browser.stdout || '';
-const tag = (dom.match(/<output id="status"[^>]*>/) || [''])[0];
-const attr = (name) => {
-  const m = tag.match(new RegExp('data-' + name + '="([^"]*)"'));
-  return m ? m[1] : undefined;
-};
-check(tag !== '', 'the page has its status element');
-check(attr('state') === 'ready', 'the page is ready (state ' + attr('state') + ')');
-check(attr('errors') === '0', 'no JavaScript error (' + attr('errors') + ')');
-const errorText = (dom.match(/<div id="error"[^>]*>([^<]*)</) || ['', ''])[1];
-check(errorText === '', 'no error shown' + (errorText ? ': ' + errorText.slice(0, 300) : ''));
-check(attr('frames') === String(expected.frames), 'frames ' + attr('frames') + ' = ' + expected.frames);
-check(attr('modules') === String(expected.modules), 'modules ' + attr('modules') + ' = ' + expected.modules);
-check(attr('docks') === String(expected.docks), 'docking events ' + attr('docks') + ' = ' + expected.docks);
-check(Number(attr('rendered')) >= 2 && Number(attr('time')) > 0,
-  'it played (' + attr('rendered') + ' renders, t = ' + attr('time') + ' s)');
+const one = openPage(page, '', shot);
+checkPage('one segment', one, expected);
+
+// the two-segment page, started just before the second segment: it must play into it
+const two = openPage(page2, '#t=3.9', join(work, 'shot2.png'));
+checkPage('two segments', two, { ...expected2, from: 3.9 });
+check(two.attr('segments') === '2' && two.attr('segment') === '1',
+  'two segments: it went on into the second (' + two.attr('segment') + ' of ' + two.attr('segments') + ')');
+check(expected2.frames === expected.frames + 32 && expected2.modules === 6, 'the merged file has both segments');
 
 if (existsSync(shot)) {
   const img = readPng(shot);
@@ -154,7 +203,7 @@ if (existsSync(shot)) {
     }
   check(img.width === 800 && colours.size >= 12, 'the screenshot shows a scene (' + colours.size + ' colours in its middle)');
 } else {
-  check(false, 'Chromium wrote a screenshot' + (browser.stderr ? ': ' + browser.stderr.slice(-400) : ''));
+  check(false, 'Chromium wrote a screenshot' + (one.stderr ? ': ' + one.stderr.slice(-400) : ''));
 }
 
 console.log(`${passed} passed, ${failed} failed`);

@@ -379,6 +379,7 @@ function start() {
     ++rendered;
     status.dataset.updateMs = (busyMs / rendered).toFixed(2);
     status.dataset.frame = String(frameIndex);
+    status.dataset.segment = String(shownSeg);
     status.dataset.time = now.toFixed(3);
     status.dataset.rendered = String(rendered);
     requestAnimationFrame(tick);
