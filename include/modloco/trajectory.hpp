@@ -92,7 +92,7 @@ class TrajectoryError : public std::runtime_error {
 
 /// the file form (docs/viewer.md); poses are rounded to the settings' quanta. Throws std::invalid_argument
 /// for a trajectory that cannot be stored (inconsistent sizes, a non-finite value, a position beyond 2^30
-/// quanta (10 km at 10 um)).
+/// quanta (10 km at 10 um)) or that decode_trajectory would refuse (the written file is read back to check).
 std::string encode_trajectory(const Trajectory& t);
 /// parse and validate a file's bytes; throws TrajectoryError naming the problem
 Trajectory decode_trajectory(std::string_view bytes);

@@ -443,6 +443,12 @@ std::string encode_trajectory(const Trajectory& t) {
   put_u32(out, static_cast<std::uint32_t>(h.size()));
   out += h;
   out += data;
+  // what is written must read back: ids, labels, event frames and times are checked by the reader alone
+  try {
+    decode_trajectory(out);
+  } catch (const TrajectoryError& e) {
+    throw std::invalid_argument(std::string("trajectory: would not read back: ") + e.what());
+  }
   return out;
 }
 

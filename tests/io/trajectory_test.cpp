@@ -233,6 +233,12 @@ TEST(Trajectory, EncoderRefusesWhatItCannotStore) {
   EXPECT_THROW(encode_trajectory(t), std::invalid_argument);
   t.segments[0].poses[5] = 1e5f;  // 100 km at 10 um
   EXPECT_THROW(encode_trajectory(t), std::invalid_argument);
+  t = hand_run().traj;
+  t.segments[0].groups[1].labels.pop_back();  // the reader would refuse it, so the writer does
+  EXPECT_THROW(encode_trajectory(t), std::invalid_argument);
+  t = hand_run().traj;
+  t.segments[0].modules[2].id = 10;
+  EXPECT_THROW(encode_trajectory(t), std::invalid_argument);
 }
 
 TEST(Trajectory, RefusesDamagedFiles) {
