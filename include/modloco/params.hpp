@@ -85,7 +85,7 @@ struct CpgParams {
   double abs_tol = 1e-9;            ///< RKF45 absolute tolerance (rad)
   double rel_tol = 1e-9;            ///< RKF45 relative tolerance
   double amplitude_floor = 1e-6;    ///< Gamma normalisation uses max(A_j, floor sqrt(E_j)) (1)
-  double max_amplitude = 100;       ///< an amplitude above this many sqrt(E) counts as diverged (1)
+  double max_amplitude = 10;        ///< an amplitude above this many sqrt(E) counts as diverged (1)
   double alpha = 2;                 ///< attraction to the limit cycle (1); seed: 2
   double eta = 1e-3;                ///< learning rate per error sample (1); seed: 0.001
   double interval = 0.01;           ///< time between two error samples (s); seed silent, docs/oscillators.md
@@ -93,7 +93,9 @@ struct CpgParams {
   bool epoch_updating = true;       ///< apply the accumulated changes once per epoch; seed: on
   double epoch = 0.1;               ///< epoch length (s), at most one period; seed: 0.1
   std::string link_type = "c";      ///< "a" forward, "b" recurrent, "c" tied recurrent (seed Fig 3.1); seed: c
+  bool tied_backward_error = false; ///< type c: also descend E_j through the tie (false: E_i only, the seed's)
   double amplitude_gain = 0;        ///< lambda of the amplitude term of the error (1); 0 = the seed's error
+  double amplitude_control = 0;     ///< rate of the amplitude regulation (1/s); 0 = the seed's oscillator
 };
 
 /// the quadruped gait-transition experiment (seed §3.5); phases are phi_ij in cycles
@@ -113,7 +115,8 @@ struct GaitsParams {
   int start_attempts = 5;           ///< fresh random starts tried before a trial is given up
   double settle = 5;                ///< time kept in the first gait after it converged (s)
   double jitter = 1;                ///< the switch comes a further uniform [0, jitter) later (s)
-  double improved_gain = 1;         ///< amplitude_gain of the improved variant run beside (1); 0: none
+  double improved_control = 1;      ///< amplitude_control of the improved variant run beside (1/s)
+  double improved_gain = 0;         ///< amplitude_gain of the improved variant (1); both 0: no such run
   double drift_time = 60;           ///< length of each amplitude-drift run after convergence, one per gait (s)
   double demo_segment = 15;         ///< time spent in each gait of a recorded back-and-forth demo (s)
   double sample_interval = 0.01;    ///< time-series sampling (s)

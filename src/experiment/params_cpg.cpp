@@ -21,8 +21,12 @@ void register_cpg_params(ParamRegistry& r) {
   r.add("cpg.epoch_updating", &S::cpg, &C::epoch_updating, 0, 1, "", "apply weight changes once per epoch");
   r.add("cpg.epoch", &S::cpg, &C::epoch, 1e-5, 100, "s", "epoch length, at most one period");
   r.add("cpg.link_type", &S::cpg, &C::link_type, 0, 0, "", "\"a\" forward, \"b\" recurrent, \"c\" tied recurrent");
+  r.add("cpg.tied_backward_error", &S::cpg, &C::tied_backward_error, 0, 1, "",
+        "type c: also descend the backward error through the tie (false: the seed's)");
   r.add("cpg.amplitude_gain", &S::cpg, &C::amplitude_gain, 0, 100, "",
         "weight of the amplitude term in the error (0: the seed's)");
+  r.add("cpg.amplitude_control", &S::cpg, &C::amplitude_control, 0, 1000, "1/s",
+        "rate of the amplitude regulation through E (0: the seed's oscillator)");
 
   r.add("gaits.frequency", &S::gaits, &G::frequency, 1e-3, 100, "Hz", "oscillator frequency");
   r.add("gaits.amplitude_deg", &S::gaits, &G::amplitude_deg, 1e-3, 90, "deg", "limit-cycle amplitude");
@@ -46,8 +50,10 @@ void register_cpg_params(ParamRegistry& r) {
         "fresh random starts tried before a trial is given up");
   r.add("gaits.settle", &S::gaits, &G::settle, 0, 1e4, "s", "time in the first gait after convergence");
   r.add("gaits.jitter", &S::gaits, &G::jitter, 0, 1e4, "s", "random extra delay of the switch, uniform");
+  r.add("gaits.improved_control", &S::gaits, &G::improved_control, 0, 1000, "1/s",
+        "amplitude_control of the improved variant");
   r.add("gaits.improved_gain", &S::gaits, &G::improved_gain, 0, 100, "",
-        "amplitude_gain of the improved variant (0: not run)");
+        "amplitude_gain of the improved variant (both 0: not run)");
   r.add("gaits.drift_time", &S::gaits, &G::drift_time, 0, 1e5, "s", "length of each amplitude-drift run after convergence");
   r.add("gaits.demo_segment", &S::gaits, &G::demo_segment, 1e-3, 1e4, "s", "time in each gait of a back-and-forth demo");
   r.add("gaits.sample_interval", &S::gaits, &G::sample_interval, 1e-5, 10, "s", "time-series sampling");
