@@ -5,6 +5,7 @@
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
 #include "modloco/version.hpp"
+#include "modloco/world_file.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"modloco " + std::string(modloco::version()) +
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   modloco::cli::Action action;
   modloco::cli::add_assemble_command(app, action);
   modloco::cli::add_gaits_command(app, action);
+  modloco::cli::add_group_command(app, action);
   modloco::cli::add_config_command(app, action);
   modloco::cli::add_view_command(app, action);
   try {
@@ -25,6 +27,9 @@ int main(int argc, char** argv) {
   try {
     return action ? action() : 0;
   } catch (const modloco::ConfigError& e) {
+    std::cerr << "modloco: " << e.what() << "\n";
+    return modloco::cli::kExitBadInput;
+  } catch (const modloco::WorldFileError& e) {
     std::cerr << "modloco: " << e.what() << "\n";
     return modloco::cli::kExitBadInput;
   } catch (const modloco::OutputDirError& e) {

@@ -122,6 +122,29 @@ struct GaitsParams {
   double sample_interval = 0.01;    ///< time-series sampling (s)
 };
 
+/// locomotion of an assembled group and the honesty of its fitness (seed ch. 4; docs/locomotion.md)
+struct LocomotionParams {
+  double frequency = 1;             ///< oscillator frequency (Hz); seed: 1
+  std::string solver = "step";      ///< physics solver while a group moves (docs/model.md: quickstep sags)
+  double arena_radius = 20;         ///< the wall is this far away: the group walks on open ground (m)
+  double settle = 1;                ///< joints hold still first, so the group comes to rest (s)
+  double transition = 2;            ///< targets blend from holding to the oscillators over this time (s), §4.2
+  double eval_time = 20;            ///< distance measured over this time after the transition (s); seed: 20 / 30
+  int pretest_cycles = 10;          ///< Eq 3.5 networks run alone this many cycles first (seed §4.1.1)
+  double saturation_margin = 0.2;   ///< pre-test: an output beyond joint limit + this saturates (rad)
+  double angle_margin = 0.2;        ///< oscillators keep this far inside the joint limit (rad); docs/locomotion.md
+  double init_offset = 0.1;         ///< network start: x = x~ + this share of sqrt(E), v = 0 (1)
+  bool allow_artifacts = false;     ///< true: only explosions and diverging networks score 0 (the seed's)
+  double max_rise = 0.04;           ///< centre of mass may rise this much above its settled height (m)
+  double max_vertical_speed = 0.5;  ///< centre of mass vertical speed bound (m/s)
+  double max_airborne = 0.15;       ///< longest time with no box on the ground (s)
+  double max_depth = 0.004;         ///< deepest contact penetration allowed (m)
+  double max_joint_excess = 0.1;    ///< a joint may pass its limit by this much (rad)
+  double max_dock_gap = 0.003;      ///< a docked part may move this far from its docked pose (m)
+  double half_step_tolerance = 0.3; ///< half-step re-run may differ by this share of the distance (1)
+  double half_step_min = 0.1;       ///< the half-step re-run is done for distances above this (m)
+};
+
 /// every parameter of one scenario
 struct Scenario {
   ModuleParams module;
@@ -130,6 +153,7 @@ struct Scenario {
   DockParams dock;
   AssemblyParams assembly;
   CpgParams cpg;
+  LocomotionParams locomotion;
   GaitsParams gaits;
 };
 

@@ -61,6 +61,13 @@ struct DockingStats {
   std::uint64_t refused_delta = 0;
 };
 
+/// contacts of the last step, for the honesty checks of locomotion
+struct ContactStats {
+  double max_depth = 0;       ///< deepest penetration of any contact (m)
+  int ground_box_pairs = 0;   ///< box–ground or box–wall pairs in contact (wheels not counted)
+  int solver_messages = 0;    ///< messages ODE's solver raised (e.g. "LCP internal error")
+};
+
 class World {
  public:
   /// an empty arena; keeps a copy of the scenario
@@ -119,6 +126,10 @@ class World {
 
   const std::vector<Dock>& docks() const;
   const DockingStats& docking_stats() const;
+  /// contacts found in the last step
+  const ContactStats& contact_stats() const;
+  /// solver messages since the world was made (counted, not printed)
+  std::uint64_t solver_messages() const;
   bool exploded() const;
   const std::string& explosion() const;
 

@@ -359,7 +359,8 @@ DemoRun run_demo(const Scenario& s, int first, int second) {
       // unwrapped along the run (first near its target), so that 0.75 does not flip to -0.25
       const double ref = d.rows.empty() ? targets[k] : d.rows.back()[9 + k];
       row[9 + k] = ref + wrap_cycles(p - ref);
-      row[13 + k] = targets[k];
+      // the target on the branch of the curve, so that both are drawn together
+      row[13 + k] = row[9 + k] + wrap_cycles(targets[k] - row[9 + k]);
       const LinkState l = net.link(k);
       row[17 + 4 * k] = l.a_ij, row[18 + 4 * k] = l.b_ij, row[19 + 4 * k] = l.a_ji, row[20 + 4 * k] = l.b_ji;
     }

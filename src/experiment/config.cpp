@@ -139,6 +139,7 @@ const ParamRegistry& registry() {
     ParamRegistry reg;
     register_physics_params(reg);
     register_cpg_params(reg);
+    register_locomotion_params(reg);
     return reg;
   }();
   return r;
@@ -231,8 +232,9 @@ std::string get_param(const Scenario& s, std::string_view key) {
 
 void validate(const Scenario& s) {
   const std::string src = "scenario";
-  if (s.world.solver != "quickstep" && s.world.solver != "step")
-    throw ConfigError(src, 0, "world.solver", "'" + s.world.solver + "' is not \"quickstep\" or \"step\"");
+  for (const auto& [key, solver] : {std::pair{"world.solver", &s.world.solver}, {"locomotion.solver", &s.locomotion.solver}})
+    if (*solver != "quickstep" && *solver != "step")
+      throw ConfigError(src, 0, key, "'" + *solver + "' is not \"quickstep\" or \"step\"");
   if (s.wander.period < s.world.step)
     throw ConfigError(src, 0, "wander.period", "shorter than world.step (" + detail::format_double(s.world.step) + " s)");
   if (s.assembly.sample_interval < s.world.step)

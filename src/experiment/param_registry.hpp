@@ -60,6 +60,7 @@ class ParamRegistry {
 // one function per subsystem, each in its own params_*.cpp
 void register_physics_params(ParamRegistry& r);
 void register_cpg_params(ParamRegistry& r);
+void register_locomotion_params(ParamRegistry& r);
 
 const ParamRegistry& registry();
 const ParamDesc* find_param(std::string_view key);

@@ -252,7 +252,11 @@ WorldState load_world_file(const std::filesystem::path& path) {
   try {
     text = read_file(path);
   } catch (const std::exception& e) {
-    throw WorldFileError(path.string(), "", e.what());
+    // read_file names the path already
+    std::string why = e.what();
+    const std::string prefix = path.string() + ": ";
+    if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    throw WorldFileError(path.string(), "", why);
   }
   return world_from_text(text, path.string());
 }

@@ -39,6 +39,27 @@ class QuietOde {
   dMessageFunction* previous_;
 };
 
+// ODE reports solver trouble ("LCP internal error") through a global message handler. While a world steps, its
+// messages are counted in that world (ContactStats::solver_messages) instead of printed.
+thread_local int* g_solver_messages = nullptr;
+void count_message(int, const char*, va_list) {
+  if (g_solver_messages) ++*g_solver_messages;
+}
+class CountOdeMessages {
+ public:
+  explicit CountOdeMessages(int* counter) : previous_(dGetMessageHandler()) {
+    g_solver_messages = counter;
+    dSetMessageHandler(&count_message);
+  }
+  ~CountOdeMessages() {
+    dSetMessageHandler(previous_);
+    g_solver_messages = nullptr;
+  }
+
+ private:
+  dMessageFunction* previous_;
+};
+
 // collision categories. Wheels touch only the ground: ODE 0.16's cylinder-box test (there is no libccd in
 // Debian's build) reports sudden deep contacts that blew up docked groups; see docs/model.md.
 constexpr unsigned long kCatGround = 1, kCatWall = 2, kCatBox = 4, kCatWheel = 8;
@@ -105,6 +126,8 @@ struct World::Impl {
   std::vector<Candidate> candidates;
   std::vector<dContact> contact_buf;
   DockingStats stats;
+  ContactStats contact_stats;
+  std::uint64_t solver_messages = 0;
   double time = 0;
   std::uint64_t steps = 0;
   unsigned long ode_seed = 0;
@@ -294,9 +317,11 @@ struct World::Impl {
     if (n <= 0) return;
     const bool wheel = t1->part >= Part::wheel_left || t2->part >= Part::wheel_left;
     const bool env = t1->module < 0 || t2->module < 0;
+    if (env && !wheel) ++contact_stats.ground_box_pairs;
     Vec3 mean{0, 0, 0};
     for (int i = 0; i < n; ++i) {
       dContact& c = contact_buf[i];
+      contact_stats.max_depth = std::max(contact_stats.max_depth, static_cast<double>(c.geom.depth));
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
       c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
       c.surface.soft_erp = sc.world.contact_erp;
@@ -465,13 +490,18 @@ struct World::Impl {
   void step() {
     if (exploded) return;
     given_q.clear();
+    contact_stats = {};
     for (auto& mb : mods) control(*mb);
     dSpaceCollide(space, this, &Impl::near_callback);
     process_candidates();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
-    if (sc.world.solver == "step") dWorldStep(world, sc.world.step);
-    else dWorldQuickStep(world, sc.world.step);
+    {
+      CountOdeMessages count(&contact_stats.solver_messages);
+      if (sc.world.solver == "step") dWorldStep(world, sc.world.step);
+      else dWorldQuickStep(world, sc.world.step);
+    }
+    solver_messages += static_cast<std::uint64_t>(contact_stats.solver_messages);
     ode_seed = dRandGetSeed();
     dJointGroupEmpty(contacts);
     ++steps;
@@ -663,6 +693,9 @@ Vec3 World::centre_of_mass(const std::vector<int>& list) const {
 
 void World::face_world(int m, Face f, Vec3& c, Vec3& n) const { impl_->face_world(m, f, c, n); }
 const std::vector<Dock>& World::docks() const { return impl_->docks; }
+const ContactStats& World::contact_stats() const { return impl_->contact_stats; }
+std::uint64_t World::solver_messages() const { return impl_->solver_messages; }
+
 const DockingStats& World::docking_stats() const { return impl_->stats; }
 bool World::exploded() const { return impl_->exploded; }
 const std::string& World::explosion() const { return impl_->explosion; }

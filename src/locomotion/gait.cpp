@@ -1,0 +1,353 @@
+// Gaits of assembled groups: wiring, the seed's three encodings, and the evaluation with its honesty checks.
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+
+#include "modloco/cpg/network.hpp"
+#include "modloco/cpg/oscillator.hpp"
+#include "modloco/locomotion.hpp"
+
+namespace modloco {
+
+const char* to_string(Encoding e) {
+  switch (e) {
+    case Encoding::network: return "network";
+    case Encoding::phase: return "phase";
+    case Encoding::harmonic: return "harmonic";
+  }
+  return "?";
+}
+
+Encoding parse_encoding(const std::string& s) {
+  if (s == "network" || s == "a") return Encoding::network;
+  if (s == "phase" || s == "b") return Encoding::phase;
+  if (s == "harmonic" || s == "c") return Encoding::harmonic;
+  throw std::invalid_argument("unknown encoding '" + s + "' (network, phase or harmonic)");
+}
+
+Wiring wire_group(int modules, const std::vector<Dock>& docks) {
+  Wiring w;
+  w.modules = modules;
+  w.neighbours.assign(static_cast<std::size_t>(2 * modules), {});
+  auto couple = [&](int i, int j) {
+    w.neighbours[i].push_back(j);
+    w.neighbours[j].push_back(i);
+  };
+  for (int m = 0; m < modules; ++m) {
+    couple(2 * m, 2 * m + 1);
+    w.pairs.emplace_back(2 * m, 2 * m + 1);
+    for (const Dock& d : docks) {
+      if (d.a.module != m) continue;  // each dock once, with its lower module
+      if (d.b.module < 0 || d.b.module >= modules || d.b.module == m)
+        throw std::invalid_argument("wire_group: a dock names a module outside the group");
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) {
+          couple(2 * m + i, 2 * d.b.module + j);
+          w.pairs.emplace_back(2 * m + i, 2 * d.b.module + j);
+        }
+    }
+  }
+  for (auto& n : w.neighbours) std::sort(n.begin(), n.end());
+  return w;
+}
+
+namespace {
+// genes of module m under encoding e
+std::size_t module_genes(const Wiring& w, Encoding e, int m) {
+  switch (e) {
+    case Encoding::network:
+      return 4 + 2 * (w.neighbours[2 * m].size() + w.neighbours[2 * m + 1].size());
+    case Encoding::phase: {
+      std::size_t owned = 0;  // pairs listed under module m: its intra pair and 4 per dock it leads
+      for (const auto& [i, j] : w.pairs) owned += i / 2 == m;
+      return 4 + owned;
+    }
+    case Encoding::harmonic: return 6;
+  }
+  return 0;
+}
+}  // namespace
+
+std::size_t genome_size(const Wiring& w, Encoding e) {
+  std::size_t n = 0;
+  for (int m = 0; m < w.modules; ++m) n += module_genes(w, e, m);
+  return n;
+}
+
+std::vector<std::size_t> genome_blocks(const Wiring& w, Encoding e) {
+  std::vector<std::size_t> b{0};
+  for (int m = 0; m < w.modules; ++m) b.push_back(b.back() + module_genes(w, e, m));
+  return b;
+}
+
+Gait decode(const Wiring& w, Encoding e, const std::vector<double>& genes, const LocomotionParams& p,
+            double joint_limit) {
+  if (genes.size() != genome_size(w, e))
+    throw std::invalid_argument("decode: " + std::to_string(genes.size()) + " genes, the " + to_string(e) +
+                                " encoding of this group has " + std::to_string(genome_size(w, e)));
+  Gait g;
+  g.encoding = e;
+  g.frequency = p.frequency;
+  const std::size_t n_osc = w.neighbours.size();
+  g.osc.resize(n_osc);
+  if (e == Encoding::network) g.coupling.resize(n_osc);
+  std::size_t k = 0;
+  auto next = [&] {
+    const double x = genes[k++];
+    return std::isfinite(x) ? std::clamp(x, 0.0, 1.0) : 0.5;
+  };
+  const double x_ref_max = kPi / 4;
+  auto reference = [&] { return -x_ref_max + 2 * x_ref_max * next(); };
+  // 0 < sqrt(E) <= limit - |x~|: the smallest amplitude is 1 % of the room left, so E is never 0
+  auto room = [&](double x_ref) { return std::max(0.0, joint_limit - std::abs(x_ref)); };
+  for (int m = 0; m < w.modules; ++m) {
+    for (int o = 2 * m; o < 2 * m + 2; ++o) {
+      OscGene& og = g.osc[o];
+      if (e == Encoding::harmonic) {
+        const double ga = next(), gp = next();
+        og.x_ref = reference();
+        og.amplitude = ga * room(og.x_ref);
+        og.phase = 2 * kPi * gp;
+        continue;
+      }
+      const double ge = next();
+      og.x_ref = reference();
+      const double a = (0.01 + 0.99 * ge) * room(og.x_ref);
+      og.energy = a * a;
+      if (e == Encoding::network)
+        for (std::size_t j = 0; j < w.neighbours[o].size(); ++j) {
+          const double ga = next(), gb = next();
+          g.coupling[o].emplace_back(-2 + 4 * ga, -2 + 4 * gb);
+        }
+    }
+    if (e == Encoding::phase)
+      for (const auto& [i, j] : w.pairs)
+        if (i / 2 == m) g.phase_target.push_back(next() - 0.5);
+  }
+  return g;
+}
+
+namespace {
+
+// the oscillators of a gait, one step per physics step
+class Drive {
+ public:
+  Drive(const Scenario& s, const Wiring& w, const Gait& g, double step) : gait_(g), step_(step) {
+    if (g.encoding == Encoding::harmonic) return;
+    cpg::NetworkSettings ns;
+    ns.step = step;
+    ns.abs_tol = s.cpg.abs_tol;
+    ns.rel_tol = s.cpg.rel_tol;
+    ns.amplitude_floor = s.cpg.amplitude_floor;
+    ns.max_amplitude = s.cpg.max_amplitude;
+    ns.amplitude_control = s.cpg.amplitude_control;
+    net_.emplace(ns);
+    for (const OscGene& o : g.osc) {
+      const auto p = cpg::OscillatorParams::from(g.frequency, std::sqrt(o.energy), s.cpg.alpha, o.x_ref);
+      net_->add_oscillator(p, o.x_ref + s.locomotion.init_offset * std::sqrt(o.energy), 0);
+    }
+    if (g.encoding == Encoding::network) {
+      for (std::size_t i = 0; i < w.neighbours.size(); ++i)
+        for (std::size_t j = 0; j < w.neighbours[i].size(); ++j)
+          net_->add_link(i, static_cast<std::size_t>(w.neighbours[i][j]), cpg::LinkType::forward,
+                         g.coupling[i][j].first, g.coupling[i][j].second);
+    } else {
+      cpg::AdaptParams ap;
+      ap.eta = s.cpg.eta;
+      ap.interval = s.cpg.interval;
+      ap.momentum = s.cpg.momentum;
+      ap.epoch_updating = s.cpg.epoch_updating;
+      ap.epoch = s.cpg.epoch;
+      ap.amplitude_gain = s.cpg.amplitude_gain;
+      const cpg::LinkType type = cpg::parse_link_type(s.cpg.link_type);
+      for (std::size_t k = 0; k < w.pairs.size(); ++k)
+        net_->add_adaptive_link(static_cast<std::size_t>(w.pairs[k].first),
+                                static_cast<std::size_t>(w.pairs[k].second), g.phase_target[k], type, ap);
+    }
+  }
+
+  // one step; false when the network diverged
+  bool step() {
+    ++steps_;
+    return net_ ? net_->step() : true;
+  }
+  double x(std::size_t k) const {
+    if (net_) return net_->x(k);
+    const OscGene& o = gait_.osc[k];
+    const double t = static_cast<double>(steps_) * step_;
+    return o.amplitude * std::sin(2 * kPi * gait_.frequency * t + o.phase) + o.x_ref;
+  }
+  std::size_t size() const { return gait_.osc.size(); }
+
+ private:
+  const Gait& gait_;
+  double step_;
+  std::uint64_t steps_ = 0;
+  std::optional<cpg::Network> net_;
+};
+
+Vec3 com_velocity(const World& w) {
+  Vec3 p{0, 0, 0};
+  double mass = 0;
+  for (int m = 0; m < w.module_count(); ++m)
+    for (Part part : {Part::long_part, Part::short_part}) {
+      const double pm = w.scenario().module.density * 8 * half_extents(w.scenario().module, part)[0] *
+                        half_extents(w.scenario().module, part)[1] * half_extents(w.scenario().module, part)[2];
+      p = p + pm * w.body(m, part).linvel;
+      mass += pm;
+    }
+  return (1 / mass) * p;
+}
+
+Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool half_step_check) {
+  Evaluation ev;
+  const LocomotionParams& L = base.locomotion;
+  Scenario s = base;
+  s.world.solver = L.solver;
+  s.world.arena_radius = L.arena_radius;
+  s.dock.enabled = false;  // the group keeps its shape: no new docks among its own modules
+  const double dt = s.world.step;
+  const Wiring wiring = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  if (gait.osc.size() != wiring.neighbours.size())
+    throw std::invalid_argument("evaluate_gait: the gait has " + std::to_string(gait.osc.size()) +
+                                " oscillators, the group needs " + std::to_string(wiring.neighbours.size()));
+  Drive drive(s, wiring, gait, dt);
+  const double limit = s.module.joint_limit;
+
+  // the pre-test: Eq 3.5 networks alone
+  if (gait.encoding != Encoding::harmonic && L.pretest_cycles > 0) {
+    const auto n = static_cast<std::uint64_t>(std::llround(L.pretest_cycles / gait.frequency / dt));
+    double worst = 0;
+    for (std::uint64_t i = 0; i < n; ++i) {
+      if (!drive.step()) {
+        ev.rejected = true;
+        ev.reason = "diverged";
+        ev.sim_seconds = static_cast<double>(i + 1) * dt;
+        return ev;
+      }
+      if (2 * i >= n)
+        for (std::size_t k = 0; k < drive.size(); ++k) worst = std::max(worst, std::abs(drive.x(k)));
+    }
+    ev.sim_seconds += static_cast<double>(n) * dt;
+    if (worst > limit + L.saturation_margin) {
+      ev.rejected = true;
+      ev.reason = "saturated";
+      return ev;
+    }
+  }
+
+  World w(s, group);
+  std::vector<double> hold(drive.size());
+  for (int m = 0; m < w.module_count(); ++m)
+    for (int a = 0; a < 2; ++a) hold[2 * m + a] = group.modules[m].target[a];
+  const auto settle_steps = static_cast<std::uint64_t>(std::llround(L.settle / dt));
+  const auto blend_steps = static_cast<std::uint64_t>(std::llround(L.transition / dt));
+  const auto eval_steps = static_cast<std::uint64_t>(std::llround(L.eval_time / dt));
+  w.advance_to(static_cast<double>(settle_steps) * dt);
+  const double z0 = w.centre_of_mass()[2];
+  Vec3 p0{0, 0, 0};
+  double airborne = 0;
+  for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
+    if (!drive.step()) {
+      ev.rejected = true;
+      ev.reason = "diverged";
+      break;
+    }
+    const double blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
+    for (int m = 0; m < w.module_count(); ++m)
+      for (int a = 0; a < 2; ++a) {
+        const std::size_t k = 2 * m + a;
+        w.set_joint_target(m, a, (1 - blend) * hold[k] + blend * drive.x(k));
+      }
+    w.step();
+    if (i + 1 == blend_steps) p0 = w.centre_of_mass();
+    // the honesty measures, over the transition and the evaluation
+    const Vec3 c = w.centre_of_mass();
+    ev.max_rise = std::max(ev.max_rise, c[2] - z0);
+    ev.max_vertical_speed = std::max(ev.max_vertical_speed, std::abs(com_velocity(w)[2]));
+    airborne = w.contact_stats().ground_box_pairs == 0 ? airborne + dt : 0;
+    ev.max_airborne = std::max(ev.max_airborne, airborne);
+    ev.max_depth = std::max(ev.max_depth, w.contact_stats().max_depth);
+    for (int m = 0; m < w.module_count(); ++m)
+      for (int a = 0; a < 2; ++a) ev.max_joint_excess = std::max(ev.max_joint_excess, std::abs(w.joint_angle(m, a)) - limit);
+    for (const Dock& d : w.docks()) {
+      // where b's part is in a's part frame, against where it was when the dock formed
+      const Pose pa = w.body(d.a.module, face_geometry(s.module, d.a.face).part).pose;
+      const Pose pb = w.body(d.b.module, face_geometry(s.module, d.b.face).part).pose;
+      ev.max_dock_gap = std::max(ev.max_dock_gap, norm(relative(pa, pb).pos - d.rel.pos));
+    }
+    ev.solver_messages += w.contact_stats().solver_messages;
+  }
+  ev.sim_seconds += w.time();
+  if (blend_steps == 0) p0 = w.centre_of_mass();  // (unreachable with a transition; kept for transition = 0)
+  if (w.exploded()) {
+    ev.rejected = true;
+    ev.reason = "exploded: " + w.explosion();
+  }
+  if (ev.rejected) return ev;
+  const Vec3 p1 = w.centre_of_mass();
+  ev.distance = std::hypot(p1[0] - p0[0], p1[1] - p0[1]);
+  ev.fitness = ev.distance;
+  if (L.allow_artifacts) return ev;
+
+  auto reject = [&](const std::string& why) {
+    ev.rejected = true;
+    ev.reason = why;
+    ev.fitness = 0;
+  };
+  char buf[160];
+  if (ev.max_rise > L.max_rise) {
+    std::snprintf(buf, sizeof buf, "airborne: centre of mass rose %.3f m (locomotion.max_rise %.3f)", ev.max_rise, L.max_rise);
+    reject(buf);
+  } else if (ev.max_vertical_speed > L.max_vertical_speed) {
+    std::snprintf(buf, sizeof buf, "bouncing: vertical speed %.3f m/s (locomotion.max_vertical_speed %.3f)",
+                  ev.max_vertical_speed, L.max_vertical_speed);
+    reject(buf);
+  } else if (ev.max_airborne > L.max_airborne) {
+    std::snprintf(buf, sizeof buf, "airborne: no box on the ground for %.3f s (locomotion.max_airborne %.3f)",
+                  ev.max_airborne, L.max_airborne);
+    reject(buf);
+  } else if (ev.max_depth > L.max_depth) {
+    std::snprintf(buf, sizeof buf, "penetration: contact %.4f m deep (locomotion.max_depth %.4f)", ev.max_depth, L.max_depth);
+    reject(buf);
+  } else if (ev.max_joint_excess > L.max_joint_excess) {
+    std::snprintf(buf, sizeof buf, "joint limit: passed by %.3f rad (locomotion.max_joint_excess %.3f)",
+                  ev.max_joint_excess, L.max_joint_excess);
+    reject(buf);
+  } else if (ev.max_dock_gap > L.max_dock_gap) {
+    std::snprintf(buf, sizeof buf, "dock torn: faces %.4f m apart (locomotion.max_dock_gap %.4f)", ev.max_dock_gap,
+                  L.max_dock_gap);
+    reject(buf);
+  } else if (ev.solver_messages > 0) {
+    std::snprintf(buf, sizeof buf, "solver trouble: ODE raised %d solver messages", ev.solver_messages);
+    reject(buf);
+  } else if (half_step_check && ev.distance > L.half_step_min) {
+    Scenario fine = base;
+    fine.world.step = base.world.step / 2;
+    const Evaluation again = run_once(fine, group, gait, false);
+    ev.sim_seconds += again.sim_seconds;
+    ev.half_step_distance = again.rejected ? 0 : again.distance;
+    const double change = std::abs(ev.half_step_distance - ev.distance) / ev.distance;
+    if (again.rejected || change > L.half_step_tolerance) {
+      std::snprintf(buf, sizeof buf, "step-dependent: %.3f m at step %g s, %.3f m at half the step%s%s",
+                    ev.distance, base.world.step, ev.half_step_distance, again.rejected ? ", rejected: " : "",
+                    again.rejected ? again.reason.c_str() : "");
+      reject(buf);
+    }
+  }
+  return ev;
+}
+
+}  // namespace
+
+Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait& gait) {
+  return run_once(s, group, gait, true);
+}
+
+Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes) {
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  return evaluate_gait(s, group, decode(w, e, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin));
+}
+
+}  // namespace modloco
