@@ -102,7 +102,9 @@ Started start_in(const Scenario& s, int gait, Rng& rng, const Algorithm& alg) {
   return out;
 }
 
-std::string pair_name(int from, int to) { return std::string(gait_name(from)) + "-" + gait_name(to); }
+std::string pair_name(int from, int to) {
+  return std::string(gait_name(from)) + "-" + gait_name(to);
+}
 
 }  // namespace
 
@@ -124,18 +126,29 @@ const std::array<std::array<int, 2>, 4>& quadruped_links() {
 std::array<double, 4> gait_targets(const GaitsParams& g, int gait) {
   double p12 = 0, p43 = 0, p14 = 0;
   switch (gait) {
-    case 0: p12 = g.walk_12, p43 = g.walk_43, p14 = g.walk_14; break;
-    case 1: p12 = g.trot_12, p43 = g.trot_43, p14 = g.trot_14; break;
-    case 2: p12 = g.bound_12, p43 = g.bound_43, p14 = g.bound_14; break;
-    default: throw std::invalid_argument("gait index " + std::to_string(gait) + " is not 0, 1 or 2");
+    case 0:
+      p12 = g.walk_12, p43 = g.walk_43, p14 = g.walk_14;
+      break;
+    case 1:
+      p12 = g.trot_12, p43 = g.trot_43, p14 = g.trot_14;
+      break;
+    case 2:
+      p12 = g.bound_12, p43 = g.bound_43, p14 = g.bound_14;
+      break;
+    default:
+      throw std::invalid_argument("gait index " + std::to_string(gait) + " is not 0, 1 or 2");
   }
   // theta_2 - theta_3 = (theta_1 - theta_4) + (theta_4 - theta_3) - (theta_1 - theta_2)
   return {p12, p43, p14, p14 + p43 - p12};
 }
 
-Algorithm main_algorithm(const Scenario& s) { return {s.cpg.amplitude_gain, s.cpg.amplitude_control}; }
+Algorithm main_algorithm(const Scenario& s) {
+  return {s.cpg.amplitude_gain, s.cpg.amplitude_control};
+}
 
-Algorithm improved_algorithm(const Scenario& s) { return {s.gaits.improved_gain, s.gaits.improved_control}; }
+Algorithm improved_algorithm(const Scenario& s) {
+  return {s.gaits.improved_gain, s.gaits.improved_control};
+}
 
 void validate_gaits(const Scenario& s) {
   const std::string src = "scenario";
@@ -152,24 +165,28 @@ void validate_gaits(const Scenario& s) {
     return std::string(b);
   };
   if (c.interval < c.step * (1 - 1e-9))
-    throw ConfigError(src, 0, "cpg.interval", "the error sampling interval " + text(c.interval) +
-                                                  " s is shorter than cpg.step (" + text(c.step) + " s)");
+    throw ConfigError(src, 0, "cpg.interval",
+                      "the error sampling interval " + text(c.interval) + " s is shorter than cpg.step (" +
+                          text(c.step) + " s)");
   if (c.epoch_updating && c.epoch > period * (1 + 1e-9))
-    throw ConfigError(src, 0, "cpg.epoch", "the epoch of " + text(c.epoch) + " s is longer than the period " +
-                                               text(period) + " s (1/gaits.frequency); the seed allows at most one");
+    throw ConfigError(src, 0, "cpg.epoch",
+                      "the epoch of " + text(c.epoch) + " s is longer than the period " + text(period) +
+                          " s (1/gaits.frequency); the seed allows at most one");
   if (c.epoch_updating && c.epoch < c.interval * (1 - 1e-9))
-    throw ConfigError(src, 0, "cpg.epoch", "the epoch of " + text(c.epoch) +
-                                               " s is shorter than the sampling interval cpg.interval (" +
-                                               text(c.interval) + " s)");
+    throw ConfigError(src, 0, "cpg.epoch",
+                      "the epoch of " + text(c.epoch) +
+                          " s is shorter than the sampling interval cpg.interval (" + text(c.interval) +
+                          " s)");
   if (s.gaits.sample_interval < c.step * (1 - 1e-9))
-    throw ConfigError(src, 0, "gaits.sample_interval",
-                      "shorter than cpg.step (" + text(c.step) + " s)");
+    throw ConfigError(src, 0, "gaits.sample_interval", "shorter than cpg.step (" + text(c.step) + " s)");
   if (c.step > period / 20)
-    throw ConfigError(src, 0, "cpg.step", "a step of " + text(c.step) + " s is too coarse for a period of " +
-                                              text(period) + " s (at most 1/20 of it)");
+    throw ConfigError(src, 0, "cpg.step",
+                      "a step of " + text(c.step) + " s is too coarse for a period of " + text(period) +
+                          " s (at most 1/20 of it)");
 }
 
-Network make_quadruped(const Scenario& s, int gait, const std::array<double, 4>& angles, const Algorithm& alg) {
+Network make_quadruped(const Scenario& s, int gait, const std::array<double, 4>& angles,
+                       const Algorithm& alg) {
   const CpgParams& c = s.cpg;
   const GaitsParams& g = s.gaits;
   NetworkSettings ns;
@@ -180,8 +197,10 @@ Network make_quadruped(const Scenario& s, int gait, const std::array<double, 4>&
   ns.max_amplitude = c.max_amplitude;
   ns.amplitude_control = alg.amplitude_control;
   Network net(ns);
-  const OscillatorParams p = OscillatorParams::from(g.frequency, g.amplitude_deg * kDeg, c.alpha, g.x_ref_deg * kDeg);
-  for (double th : angles) net.add_oscillator(p, p.x_ref + p.amplitude() * std::sin(th), p.amplitude() * std::cos(th));
+  const OscillatorParams p =
+      OscillatorParams::from(g.frequency, g.amplitude_deg * kDeg, c.alpha, g.x_ref_deg * kDeg);
+  for (double th : angles)
+    net.add_oscillator(p, p.x_ref + p.amplitude() * std::sin(th), p.amplitude() * std::cos(th));
   AdaptParams ap;
   ap.eta = c.eta;
   ap.interval = c.interval;
@@ -215,7 +234,8 @@ TrialResult run_transition_trial(const Scenario& s, int from, int to, int trial,
   r.from = from;
   r.to = to;
   r.trial = trial;
-  // the stream depends on the transition and trial only, so that both variants see the same starts and switches
+  // the stream depends on the transition and trial only, so that both variants see the same starts and
+  // switches
   Rng rng(derive_seed(g.seed, static_cast<std::uint64_t>(trial), "gaits/trial/" + pair_name(from, to)));
   Started st = start_in(s, from, rng, alg);
   r.start_attempts = st.attempts;
@@ -327,10 +347,10 @@ DriftResult run_drift(const Scenario& s, int gait, const Algorithm& alg) {
 
 const std::array<const char*, 34>& demo_csv_header() {
   static const std::array<const char*, 34> h = {
-      "t",      "x_LF",   "x_LH",   "x_RH",   "x_RF",   "A_LF",   "A_LH",   "A_RH",   "A_RF",
-      "phi12",  "phi43",  "phi14",  "phi23",  "target12", "target43", "target14", "target23",
-      "a12",    "b12",    "a21",    "b21",    "a43",    "b43",    "a34",    "b34",
-      "a14",    "b14",    "a41",    "b41",    "a23",    "b23",    "a32",    "b32",    "worst_error"};
+      "t",     "x_LF",  "x_LH",  "x_RH",  "x_RF",     "A_LF",     "A_LH",       "A_RH",     "A_RF",
+      "phi12", "phi43", "phi14", "phi23", "target12", "target43", "target14",   "target23", "a12",
+      "b12",   "a21",   "b21",   "a43",   "b43",      "a34",      "b34",        "a14",      "b14",
+      "a41",   "b41",   "a23",   "b23",   "a32",      "b32",      "worst_error"};
   return h;
 }
 
@@ -339,7 +359,9 @@ DemoRun run_demo(const Scenario& s, int first, int second) {
   DemoRun d;
   d.first = first;
   d.second = second;
-  Rng rng(derive_seed(g.seed, static_cast<std::uint64_t>(first * kGaitCount + second), "gaits/demo"));
+  Rng rng(derive_seed(g.seed,
+                      static_cast<std::uint64_t>(first) * kGaitCount + static_cast<std::uint64_t>(second),
+                      "gaits/demo"));
   Started st = start_in(s, first, rng, main_algorithm(s));
   if (!st.net) return d;
   d.reached = true;
@@ -424,25 +446,27 @@ GaitsResult run_gaits(const Scenario& s, unsigned threads, const std::function<v
   GaitsResult res;
   res.variants.push_back({"seed", main_algorithm(s), {}, {}, {}});
   const Algorithm better = improved_algorithm(s);
-  if (better.amplitude_gain > 0 || better.amplitude_control > 0) res.variants.push_back({"improved", better, {}, {}, {}});
+  if (better.amplitude_gain > 0 || better.amplitude_control > 0)
+    res.variants.push_back({"improved", better, {}, {}, {}});
   const int n = s.gaits.trials;
   std::vector<std::function<void()>> tasks;
   for (VariantResult& v : res.variants) {
-    v.trials.resize(static_cast<std::size_t>(kGaitCount * (kGaitCount - 1) * n));
+    v.trials.resize(std::size_t{kGaitCount} * (kGaitCount - 1) * static_cast<std::size_t>(n));
     std::size_t slot = 0;
     for (int from = 0; from < kGaitCount; ++from)
       for (int to = 0; to < kGaitCount; ++to) {
         if (from == to) continue;
         for (int t = 0; t < n; ++t, ++slot)
-          tasks.push_back([&s, &v, slot, from, to, t] {
-            v.trials[slot] = run_transition_trial(s, from, to, t, v.alg);
-          });
+          tasks.push_back(
+              [&s, &v, slot, from, to, t] { v.trials[slot] = run_transition_trial(s, from, to, t, v.alg); });
       }
     v.drift.resize(kGaitCount);
     for (int gait = 0; gait < kGaitCount; ++gait)
-      tasks.push_back([&s, &v, gait] { v.drift[static_cast<std::size_t>(gait)] = run_drift(s, gait, v.alg); });
+      tasks.push_back(
+          [&s, &v, gait] { v.drift[static_cast<std::size_t>(gait)] = run_drift(s, gait, v.alg); });
   }
-  // bound-trot, walk-bound, trot-walk: the seed's Figs 3.3, 3.4, 3.5, and together every transition of Fig 3.2
+  // bound-trot, walk-bound, trot-walk: the seed's Figs 3.3, 3.4, 3.5, and together every transition of
+  // Fig 3.2
   const std::array<std::array<int, 2>, 3> demos = {{{2, 1}, {0, 2}, {1, 0}}};
   res.demos.resize(demos.size());
   for (std::size_t k = 0; k < demos.size(); ++k)
@@ -481,12 +505,15 @@ GaitsResult run_gaits(const Scenario& s, unsigned threads, const std::function<v
   for (VariantResult& v : res.variants)
     for (int from = 0; from < kGaitCount; ++from)
       for (int to = 0; to < kGaitCount; ++to)
-        if (from != to) v.stats[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] = summarise(v.trials, from, to);
+        if (from != to)
+          v.stats[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] =
+              summarise(v.trials, from, to);
   return res;
 }
 
 const std::array<std::array<double, kGaitCount>, kGaitCount>& seed_table() {
-  static const std::array<std::array<double, kGaitCount>, kGaitCount> t = {{{0, 2.2, 4.6}, {1.9, 0, 3.4}, {3.4, 2.9, 0}}};
+  static const std::array<std::array<double, kGaitCount>, kGaitCount> t = {
+      {{0, 2.2, 4.6}, {1.9, 0, 3.4}, {3.4, 2.9, 0}}};
   return t;
 }
 
@@ -494,7 +521,9 @@ namespace {
 
 using ojson = nlohmann::ordered_json;
 
-ojson number_or_null(double v) { return std::isfinite(v) ? ojson(v) : ojson(nullptr); }
+ojson number_or_null(double v) {
+  return std::isfinite(v) ? ojson(v) : ojson(nullptr);
+}
 
 template <class F>
 ojson matrix(F cell) {
@@ -574,13 +603,18 @@ std::string gaits_json(const Scenario& s, const GaitsResult& r) {
   }
   doc["targets_cycles"] = targets;
   const ojson seed_variant = variant_json(s, r.variants.at(0));
-  for (const char* key : {"mean_s", "sd_s", "median_s", "converged", "trials_converged"}) doc[key] = seed_variant[key];
+  for (const char* key : {"mean_s", "sd_s", "median_s", "converged", "trials_converged"})
+    doc[key] = seed_variant[key];
   doc["seed_table_s"] = matrix([](int f, int t) {
     return ojson(seed_table()[static_cast<std::size_t>(f)][static_cast<std::size_t>(t)]);
   });
-  doc["criterion"] = {{"tolerance_cycles", g.tolerance}, {"hold_s", g.hold},   {"max_time_s", g.max_time},
-                      {"start_time_s", g.start_time},    {"start_attempts", g.start_attempts},
-                      {"settle_s", g.settle},            {"jitter_s", g.jitter}};
+  doc["criterion"] = {{"tolerance_cycles", g.tolerance},
+                      {"hold_s", g.hold},
+                      {"max_time_s", g.max_time},
+                      {"start_time_s", g.start_time},
+                      {"start_attempts", g.start_attempts},
+                      {"settle_s", g.settle},
+                      {"jitter_s", g.jitter}};
   doc["algorithm"] = {{"eta", s.cpg.eta},
                       {"interval_s", s.cpg.interval},
                       {"momentum", s.cpg.momentum},
@@ -638,7 +672,7 @@ std::string drift_csv(const GaitsResult& r) {
   for (const VariantResult& v : r.variants)
     for (const DriftResult& d : v.drift) {
       const std::string p = v.name + "_" + gait_name(d.gait);
-      out += "," + p + "_amplitude_deg," + p + "_weight_max";
+      out.append(",").append(p).append("_amplitude_deg,").append(p).append("_weight_max");
       rows = std::max(rows, d.t.size());
     }
   out += '\n';

@@ -19,7 +19,9 @@ namespace modloco::cpg {
 
 namespace {
 
-[[noreturn]] void refuse(const std::string& msg) { throw std::invalid_argument(msg); }
+[[noreturn]] void refuse(const std::string& msg) {
+  throw std::invalid_argument(msg);
+}
 
 std::string num(double v) {
   std::ostringstream o;
@@ -46,9 +48,12 @@ struct Link {
 
 const char* to_string(LinkType t) {
   switch (t) {
-    case LinkType::forward: return "a";
-    case LinkType::recurrent: return "b";
-    case LinkType::tied: return "c";
+    case LinkType::forward:
+      return "a";
+    case LinkType::recurrent:
+      return "b";
+    case LinkType::tied:
+      return "c";
   }
   return "?";
 }
@@ -57,15 +62,17 @@ LinkType parse_link_type(std::string_view s) {
   if (s == "a" || s == "forward") return LinkType::forward;
   if (s == "b" || s == "recurrent") return LinkType::recurrent;
   if (s == "c" || s == "tied") return LinkType::tied;
-  refuse("link type must be \"a\" (forward), \"b\" (recurrent) or \"c\" (tied), not \"" + std::string(s) + "\"");
+  refuse("link type must be \"a\" (forward), \"b\" (recurrent) or \"c\" (tied), not \"" + std::string(s) +
+         "\"");
 }
 
 void validate(const AdaptParams& p) {
   if (!(p.eta >= 0) || !std::isfinite(p.eta))
-    refuse("adaptive link: the learning rate eta must be finite and non-negative, while a value of " + num(p.eta) +
-           " was given");
+    refuse("adaptive link: the learning rate eta must be finite and non-negative, while a value of " +
+           num(p.eta) + " was given");
   if (!(p.momentum >= 0 && p.momentum < 1))
-    refuse("adaptive link: the momentum mu must be in [0, 1), while a value of " + num(p.momentum) + " was given");
+    refuse("adaptive link: the momentum mu must be in [0, 1), while a value of " + num(p.momentum) +
+           " was given");
   if (!(p.epoch > 0) || !std::isfinite(p.epoch))
     refuse("adaptive link: the epoch must be finite and positive (s), while a value of " + num(p.epoch) +
            " was given");
@@ -80,7 +87,7 @@ void validate(const AdaptParams& p) {
 struct Network::Impl {
   NetworkSettings set;
   std::vector<OscillatorParams> osc;
-  std::vector<double> y;  // x_0, v_0, x_1, v_1, ...
+  std::vector<double> y;               // x_0, v_0, x_1, v_1, ...
   std::vector<OscillatorParams> live;  // osc with the regulated energy (equal to osc without regulation)
   std::vector<Link> links;
   std::vector<double> gamma;  // workspace: coupling sums
@@ -248,16 +255,18 @@ struct Network::Impl {
 Network::Network(const NetworkSettings& settings) : impl_(std::make_unique<Impl>()) {
   gsl_errors_as_status();
   if (!(settings.step > 0) || !std::isfinite(settings.step))
-    refuse("oscillator network: the step must be finite and positive (s), while a value of " + num(settings.step) +
-           " was given");
+    refuse("oscillator network: the step must be finite and positive (s), while a value of " +
+           num(settings.step) + " was given");
   if (!(settings.abs_tol > 0) || !(settings.rel_tol >= 0))
     refuse("oscillator network: the tolerances must be positive");
   if (!(settings.amplitude_floor > 0))
     refuse("oscillator network: the amplitude floor must be positive, while a value of " +
            num(settings.amplitude_floor) + " was given");
   if (!(settings.amplitude_control >= 0) || !std::isfinite(settings.amplitude_control))
-    refuse("oscillator network: the amplitude control rate must be finite and non-negative (1/s), while a value "
-           "of " + num(settings.amplitude_control) + " was given");
+    refuse(
+        "oscillator network: the amplitude control rate must be finite and non-negative (1/s), while a value "
+        "of " +
+        num(settings.amplitude_control) + " was given");
   if (!(settings.max_amplitude > 1))
     refuse("oscillator network: the divergence limit max_amplitude must be above 1, while a value of " +
            num(settings.max_amplitude) + " was given");
@@ -270,7 +279,8 @@ Network& Network::operator=(Network&&) noexcept = default;
 
 std::size_t Network::add_oscillator(const OscillatorParams& p, double x0, double v0) {
   validate(p);
-  if (!std::isfinite(x0) || !std::isfinite(v0)) refuse("oscillator network: the starting state must be finite");
+  if (!std::isfinite(x0) || !std::isfinite(v0))
+    refuse("oscillator network: the starting state must be finite");
   Impl& m = *impl_;
   m.osc.push_back(p);
   m.live.push_back(p);
@@ -281,13 +291,14 @@ std::size_t Network::add_oscillator(const OscillatorParams& p, double x0, double
   return m.osc.size() - 1;
 }
 
-std::size_t Network::add_link(std::size_t i, std::size_t j, LinkType type, double a_ij, double b_ij, double a_ji,
-                              double b_ji) {
+std::size_t Network::add_link(std::size_t i, std::size_t j, LinkType type, double a_ij, double b_ij,
+                              double a_ji, double b_ji) {
   Impl& m = *impl_;
   m.check_osc(i, "driven oscillator");
   m.check_osc(j, "source oscillator");
-  if (i == j) refuse("oscillator network: a link must join two different oscillators (both are " +
-                     std::to_string(i) + ")");
+  if (i == j)
+    refuse("oscillator network: a link must join two different oscillators (both are " + std::to_string(i) +
+           ")");
   Link l;
   l.s.i = i;
   l.s.j = j;
@@ -314,12 +325,13 @@ std::size_t Network::add_adaptive_link(std::size_t i, std::size_t j, double phi_
     for (std::size_t k : {i, j}) {
       const double period = m.osc[k].period();
       if (p.epoch > period * (1 + 1e-9))
-        refuse("adaptive link: the epoch of " + num(p.epoch) + " s is longer than the period of " + num(period) +
-               " s of oscillator " + std::to_string(k) + "; the seed requires at most one period");
+        refuse("adaptive link: the epoch of " + num(p.epoch) + " s is longer than the period of " +
+               num(period) + " s of oscillator " + std::to_string(k) +
+               "; the seed requires at most one period");
     }
     if (p.epoch < m.set.step * (1 - 1e-9))
-      refuse("adaptive link: the epoch of " + num(p.epoch) + " s is shorter than the step of " + num(m.set.step) +
-             " s");
+      refuse("adaptive link: the epoch of " + num(p.epoch) + " s is shorter than the step of " +
+             num(m.set.step) + " s");
   }
   const std::size_t k = add_link(i, j, type, 0, 0);
   Link& l = m.links[k];
@@ -327,7 +339,8 @@ std::size_t Network::add_adaptive_link(std::size_t i, std::size_t j, double phi_
   l.s.target = phi_ij;
   l.ap = p;
   l.epoch_steps = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(p.epoch / m.set.step)));
-  l.sample_steps = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(p.interval / m.set.step)));
+  l.sample_steps =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(p.interval / m.set.step)));
   return k;
 }
 
@@ -343,7 +356,9 @@ void Network::set_weights(std::size_t link, double a_ij, double b_ij, double a_j
   l.s.a_ij = a_ij;
   l.s.b_ij = b_ij;
   switch (l.s.type) {
-    case LinkType::forward: l.s.a_ji = l.s.b_ji = 0; break;
+    case LinkType::forward:
+      l.s.a_ji = l.s.b_ji = 0;
+      break;
     case LinkType::recurrent:
       l.s.a_ji = a_ji;
       l.s.b_ji = b_ji;
@@ -364,7 +379,9 @@ void Network::set_state(std::size_t i, double x, double v) {
   if (impl_->drv) gsl_odeiv2_driver_reset(impl_->drv);
 }
 
-void Network::set_learning(bool on) { impl_->learning = on; }
+void Network::set_learning(bool on) {
+  impl_->learning = on;
+}
 
 bool Network::step() {
   Impl& m = *impl_;
@@ -399,12 +416,24 @@ bool Network::advance(double dt) {
   return true;
 }
 
-const NetworkSettings& Network::settings() const { return impl_->set; }
-double Network::time() const { return static_cast<double>(impl_->n) * impl_->set.step; }
-std::uint64_t Network::steps() const { return impl_->n; }
-bool Network::diverged() const { return impl_->diverged; }
-std::size_t Network::size() const { return impl_->osc.size(); }
-std::size_t Network::link_count() const { return impl_->links.size(); }
+const NetworkSettings& Network::settings() const {
+  return impl_->set;
+}
+double Network::time() const {
+  return static_cast<double>(impl_->n) * impl_->set.step;
+}
+std::uint64_t Network::steps() const {
+  return impl_->n;
+}
+bool Network::diverged() const {
+  return impl_->diverged;
+}
+std::size_t Network::size() const {
+  return impl_->osc.size();
+}
+std::size_t Network::link_count() const {
+  return impl_->links.size();
+}
 
 const OscillatorParams& Network::params(std::size_t i) const {
   impl_->check_osc(i, "oscillator");
@@ -418,7 +447,9 @@ double Network::v(std::size_t i) const {
   impl_->check_osc(i, "oscillator");
   return impl_->y[2 * i + 1];
 }
-double Network::amplitude(std::size_t i) const { return cpg::amplitude(params(i), x(i), v(i)); }
+double Network::amplitude(std::size_t i) const {
+  return cpg::amplitude(params(i), x(i), v(i));
+}
 double Network::beta(std::size_t i) const {
   const double a0 = params(i).amplitude();
   return (amplitude(i) - a0) / a0;
@@ -427,8 +458,12 @@ double Network::energy(std::size_t i) const {
   impl_->check_osc(i, "oscillator");
   return impl_->live[i].energy;
 }
-double Network::angle(std::size_t i) const { return cpg::angle(params(i), x(i), v(i)); }
-double Network::phase(std::size_t i) const { return wrap_angle(angle(i) - 2 * kPi * params(i).frequency() * time()); }
+double Network::angle(std::size_t i) const {
+  return cpg::angle(params(i), x(i), v(i));
+}
+double Network::phase(std::size_t i) const {
+  return wrap_angle(angle(i) - 2 * kPi * params(i).frequency() * time());
+}
 double Network::phase_difference(std::size_t i, std::size_t j) const {
   return wrap_cycles((angle(i) - angle(j)) / (2 * kPi));
 }
@@ -444,7 +479,9 @@ double Network::acceleration(std::size_t i) const {
   return tau_vdot(p, x(i), v(i), coupling_sum(i)) / (p.tau * p.tau);
 }
 
-LinkState Network::link(std::size_t k) const { return impl_->check_link(k).s; }
+LinkState Network::link(std::size_t k) const {
+  return impl_->check_link(k).s;
+}
 
 std::uint64_t Network::state_hash() const {
   const Impl& m = *impl_;

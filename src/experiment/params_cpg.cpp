@@ -20,7 +20,8 @@ void register_cpg_params(ParamRegistry& r) {
   r.add("cpg.momentum", &S::cpg, &C::momentum, 0, 0.999, "", "share of the previous weight change kept");
   r.add("cpg.epoch_updating", &S::cpg, &C::epoch_updating, 0, 1, "", "apply weight changes once per epoch");
   r.add("cpg.epoch", &S::cpg, &C::epoch, 1e-5, 100, "s", "epoch length, at most one period");
-  r.add("cpg.link_type", &S::cpg, &C::link_type, 0, 0, "", "\"a\" forward, \"b\" recurrent, \"c\" tied recurrent");
+  r.add("cpg.link_type", &S::cpg, &C::link_type, 0, 0, "",
+        "\"a\" forward, \"b\" recurrent, \"c\" tied recurrent");
   r.add("cpg.tied_backward_error", &S::cpg, &C::tied_backward_error, 0, 1, "",
         "type c: also descend the backward error through the tie (false: the seed's)");
   r.add("cpg.amplitude_gain", &S::cpg, &C::amplitude_gain, 0, 100, "",
@@ -42,7 +43,8 @@ void register_cpg_params(ParamRegistry& r) {
   r.add("gaits.bound_14", &S::gaits, &G::bound_14, -1, 1, "cycles", "bound phi_14");
   r.add("gaits.trials", &S::gaits, &G::trials, 1, 100000, "", "trials per ordered transition");
   r.add("gaits.seed", &S::gaits, &G::seed, 0, 9.2e18, "", "experiment seed");
-  r.add("gaits.tolerance", &S::gaits, &G::tolerance, 1e-4, 0.5, "cycles", "convergence tolerance on every link");
+  r.add("gaits.tolerance", &S::gaits, &G::tolerance, 1e-4, 0.5, "cycles",
+        "convergence tolerance on every link");
   r.add("gaits.hold", &S::gaits, &G::hold, 0, 1e4, "s", "time the tolerance must hold");
   r.add("gaits.max_time", &S::gaits, &G::max_time, 1e-3, 1e5, "s", "longest transition counted as converged");
   r.add("gaits.start_time", &S::gaits, &G::start_time, 1e-3, 1e5, "s", "longest wait for the first gait");
@@ -54,8 +56,10 @@ void register_cpg_params(ParamRegistry& r) {
         "amplitude_control of the improved variant");
   r.add("gaits.improved_gain", &S::gaits, &G::improved_gain, 0, 100, "",
         "amplitude_gain of the improved variant (both 0: not run)");
-  r.add("gaits.drift_time", &S::gaits, &G::drift_time, 0, 1e5, "s", "length of each amplitude-drift run after convergence");
-  r.add("gaits.demo_segment", &S::gaits, &G::demo_segment, 1e-3, 1e4, "s", "time in each gait of a back-and-forth demo");
+  r.add("gaits.drift_time", &S::gaits, &G::drift_time, 0, 1e5, "s",
+        "length of each amplitude-drift run after convergence");
+  r.add("gaits.demo_segment", &S::gaits, &G::demo_segment, 1e-3, 1e4, "s",
+        "time in each gait of a back-and-forth demo");
   r.add("gaits.sample_interval", &S::gaits, &G::sample_interval, 1e-5, 10, "s", "time-series sampling");
 }
 

@@ -1,16 +1,17 @@
 // The quadruped experiment of the seed's §3.5: targets, refused scenarios, reproducibility, the CLI.
+#include "modloco/cpg/gaits.hpp"
+
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <string>
 
 #include "modloco/config.hpp"
-#include "modloco/cpg/gaits.hpp"
 #include "modloco/files.hpp"
 #include "modloco/rng.hpp"
 
@@ -32,7 +33,7 @@ Scenario small() {
   return s;
 }
 
-std::string key_of_refusal(Scenario s) {
+std::string key_of_refusal(const Scenario& s) {
   try {
     validate_gaits(s);
   } catch (const ConfigError& e) {
@@ -144,8 +145,9 @@ TEST(Gaits, CommandWritesTheResultsAndRefusesBadInput) {
   const auto dir = std::filesystem::temp_directory_path() / ("modloco_gaits_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const std::string cli = MODLOCO_CLI;
-  const std::string common = " gaits --trials 1 --seed 3 --no-plot --set gaits.drift_time=1 --set gaits.demo_segment=2"
-                             " --set gaits.settle=0.5 --set gaits.improved_control=0 >/dev/null 2>&1";
+  const std::string common =
+      " gaits --trials 1 --seed 3 --no-plot --set gaits.drift_time=1 --set gaits.demo_segment=2"
+      " --set gaits.settle=0.5 --set gaits.improved_control=0 >/dev/null 2>&1";
   EXPECT_EQ(std::system((cli + common + " --out " + dir.string()).c_str()), 0);
   const auto j = nlohmann::json::parse(read_file(dir / "transitions.json"));
   EXPECT_EQ(j["trials"].size(), 6u);

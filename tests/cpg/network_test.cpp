@@ -1,4 +1,6 @@
 // Oscillator networks: the GSL integration against a reference, links, adaptive updates, epochs, determinism.
+#include "modloco/cpg/network.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -8,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "modloco/cpg/network.hpp"
 #include "modloco/rng.hpp"
 
 using namespace modloco;
@@ -138,19 +139,23 @@ TEST(Network, BadSettingsAndLinksAreRefused) {
   Network n;
   n.add_oscillator(kLeg, 0, 0.2);
   n.add_oscillator(kLeg, 0.2, 0);
-  EXPECT_NE(message_of([&] { n.add_link(0, 0, LinkType::forward, 1, 0); }).find("two different"), std::string::npos);
-  EXPECT_NE(message_of([&] { n.add_link(0, 5, LinkType::forward, 1, 0); }).find("out of range"), std::string::npos);
+  EXPECT_NE(message_of([&] { n.add_link(0, 0, LinkType::forward, 1, 0); }).find("two different"),
+            std::string::npos);
+  EXPECT_NE(message_of([&] { n.add_link(0, 5, LinkType::forward, 1, 0); }).find("out of range"),
+            std::string::npos);
   AdaptParams ap;
   ap.eta = -1e-3;
-  EXPECT_NE(message_of([&] { n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap); }).find("eta"), std::string::npos);
+  EXPECT_NE(message_of([&] { n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap); }).find("eta"),
+            std::string::npos);
   ap = {};
   ap.momentum = 1;
   EXPECT_NE(message_of([&] { n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap); }).find("momentum"),
             std::string::npos);
   ap = {};
   ap.epoch = 1.5;  // the period is 1 s
-  EXPECT_NE(message_of([&] { n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap); }).find("longer than the period"),
-            std::string::npos);
+  EXPECT_NE(
+      message_of([&] { n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap); }).find("longer than the period"),
+      std::string::npos);
   ap.epoch_updating = false;  // without epochs the epoch length is not used
   EXPECT_NO_THROW(n.add_adaptive_link(0, 1, 0.5, LinkType::tied, ap));
   EXPECT_THROW(parse_link_type("d"), std::invalid_argument);
@@ -202,7 +207,8 @@ TEST(Network, TiedLinksKeepTheirBackwardWeightsTiedAtAllTimes) {
     ap.epoch_updating = variant != 1;
     ap.tied_backward_error = variant == 2;
     Network n;
-    for (double th : {0.0, 2.0, 4.0}) n.add_oscillator(kLeg, kLeg.amplitude() * std::sin(th), kLeg.amplitude() * std::cos(th));
+    for (double th : {0.0, 2.0, 4.0})
+      n.add_oscillator(kLeg, kLeg.amplitude() * std::sin(th), kLeg.amplitude() * std::cos(th));
     n.add_adaptive_link(0, 1, 0.25, LinkType::tied, ap);
     n.add_adaptive_link(2, 1, 0.5, LinkType::tied, ap);
     double moved = 0;
@@ -225,7 +231,8 @@ TEST(Network, TiedLinksKeepTheirBackwardWeightsTiedAtAllTimes) {
 }
 
 // on the limit cycle the full gradient through the tie averages to zero over a period: E_i pulls the shared
-// weights one way and E_j, through a_ji = -a_ij, just as hard the other; learning from E_i alone does not cancel
+// weights one way and E_j, through a_ji = -a_ij, just as hard the other; learning from E_i alone does not
+// cancel
 TEST(Network, TiedGradientThroughBothErrorsCancelsOverAPeriod) {
   auto change = [](bool both) {
     AdaptParams ap;
@@ -285,7 +292,7 @@ TEST(Network, EpochUpdatingChangesWeightsOnlyAtEpochEnds) {
 }
 
 struct LockCase {
-  double phi;         // target phi_01 (cycles)
+  double phi;  // target phi_01 (cycles)
   LinkType type;
 };
 
@@ -312,9 +319,10 @@ INSTANTIATE_TEST_SUITE_P(Targets, PhaseLock,
                          ::testing::Values(LockCase{0.1, LinkType::tied}, LockCase{0.25, LinkType::tied},
                                            LockCase{0.5, LinkType::tied}, LockCase{0.75, LinkType::tied},
                                            LockCase{0.0, LinkType::tied}, LockCase{0.6, LinkType::tied},
-                                           LockCase{0.25, LinkType::forward}, LockCase{0.6, LinkType::forward}));
-// type (b) is left out on purpose: alone on a pair it takes 40-60 s and sometimes never settles, as the seed's
-// §3.4.2 reports (docs/oscillators.md has the measurements)
+                                           LockCase{0.25, LinkType::forward},
+                                           LockCase{0.6, LinkType::forward}));
+// type (b) is left out on purpose: alone on a pair it takes 40-60 s and sometimes never settles, as the
+// seed's §3.4.2 reports (docs/oscillators.md has the measurements)
 
 TEST(Network, AmplitudeRegulationHoldsTheAmplitudeWhileCouplingPumps) {
   for (double control : {0.0, 1.0}) {

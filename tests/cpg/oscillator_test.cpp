@@ -1,4 +1,6 @@
 // The Eq 3.5 oscillator against its analytic limit cycle, the phase estimator, the guarded Gamma and Eq 4.1.
+#include "modloco/cpg/oscillator.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <vector>
 
 #include "modloco/cpg/network.hpp"
-#include "modloco/cpg/oscillator.hpp"
 
 using namespace modloco;
 using namespace modloco::cpg;

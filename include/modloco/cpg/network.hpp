@@ -1,10 +1,10 @@
 #pragma once
 /// Networks of Eq 3.5 oscillators with plain and adaptive links (seed §3.3-3.4, §5.3-5.4).
 ///
-/// All oscillators advance together as one ODE system (GSL RKF45 inside each fixed output step), with the link
-/// weights held constant during a step; adaptive links then update their weights from the new state (the seed's
-/// nextState/update split). One step() per physics step is the intended use: the output step defaults to the
-/// seed's 1 ms, and neither step() nor the accessors allocate.
+/// All oscillators advance together as one ODE system (GSL RKF45 inside each fixed output step), with the
+/// link weights held constant during a step; adaptive links then update their weights from the new state (the
+/// seed's nextState/update split). One step() per physics step is the intended use: the output step defaults
+/// to the seed's 1 ms, and neither step() nor the accessors allocate.
 ///
 /// Driving joints (a sketch):
 ///   Network net;                                  // NetworkSettings{.step = world step}
@@ -34,14 +34,14 @@ LinkType parse_link_type(std::string_view s);
 
 /// constants of the adaptive algorithm (Eq 3.8-3.11)
 struct AdaptParams {
-  double eta = 1e-3;            ///< learning rate per error sample (1); seed: 0.001
-  double interval = 0.01;       ///< time between two error samples (s), whole steps; seed silent, see docs
-  double momentum = 0.7;        ///< mu, share of the previous weight change kept (1); seed: 0.7
-  bool epoch_updating = true;   ///< accumulate the changes and apply them once per epoch (seed §3.4.3)
-  double epoch = 0.1;           ///< epoch length (s), rounded to whole steps; at most one period; seed: 0.1
-  double amplitude_gain = 0;    ///< lambda of the optional amplitude term of the error (1); 0 = the seed's error
-  /// tied links (c) only: false, the forward weights learn from E_i alone and the backward ones copy them (the
-  /// seed's reading); true, the gradient of E_i^2 + E_j^2 through the tie, whose cycle average cancels
+  double eta = 1e-3;           ///< learning rate per error sample (1); seed: 0.001
+  double interval = 0.01;      ///< time between two error samples (s), whole steps; seed silent, see docs
+  double momentum = 0.7;       ///< mu, share of the previous weight change kept (1); seed: 0.7
+  bool epoch_updating = true;  ///< accumulate the changes and apply them once per epoch (seed §3.4.3)
+  double epoch = 0.1;          ///< epoch length (s), rounded to whole steps; at most one period; seed: 0.1
+  double amplitude_gain = 0;   ///< lambda of the optional amplitude term of the error (1); 0: the seed's
+  /// tied links (c) only: false, the forward weights learn from E_i alone and the backward ones copy them
+  /// (the seed's reading); true, the gradient of E_i^2 + E_j^2 through the tie, whose cycle average cancels
   /// (docs/oscillators.md)
   bool tied_backward_error = false;
 };
@@ -57,22 +57,22 @@ struct NetworkSettings {
   double rel_tol = 1e-9;          ///< RKF45 relative error per internal step (1)
   double amplitude_floor = 1e-6;  ///< the normalisation of Gamma uses max(A_j, floor sqrt(E_j)) (1), see docs
   double max_amplitude = 10;      ///< an amplitude above this many sqrt(E) counts as diverged (1)
-  /// rate kappa (1/s) of the amplitude regulation, an option beyond the seed (0 = off, the seed's model). Each
-  /// step the energy used in Eq 3.5 is scaled by exp(kappa step (1 - A^2/E)), so that the amplitude returns to
-  /// sqrt(E) even while the couplings pump energy into the oscillator; see docs/oscillators.md.
+  /// rate kappa (1/s) of the amplitude regulation, an option beyond the seed (0 = off, the seed's model).
+  /// Each step the energy used in Eq 3.5 is scaled by exp(kappa step (1 - A^2/E)), so that the amplitude
+  /// returns to sqrt(E) even while the couplings pump energy into the oscillator; see docs/oscillators.md.
   double amplitude_control = 0;
 };
 
 /// a link's current weights: a_ij, b_ij act on oscillator i from j; a_ji, b_ji on j from i (zero for forward)
 struct LinkState {
-  std::size_t i = 0;       ///< driven oscillator of the forward weights
-  std::size_t j = 0;       ///< source oscillator of the forward weights
+  std::size_t i = 0;  ///< driven oscillator of the forward weights
+  std::size_t j = 0;  ///< source oscillator of the forward weights
   LinkType type = LinkType::forward;
-  bool adaptive = false;   ///< false: plain weights that never change
-  double target = 0;       ///< target phase difference phi_ij = (theta_i - theta_j)/(2 pi) (cycles)
+  bool adaptive = false;  ///< false: plain weights that never change
+  double target = 0;      ///< target phase difference phi_ij = (theta_i - theta_j)/(2 pi) (cycles)
   double a_ij = 0, b_ij = 0, a_ji = 0, b_ji = 0;  ///< weights (x unit)
-  double error_i = 0;      ///< last error E_i of Eq 3.7 toward the target (x unit)
-  double error_j = 0;      ///< last error E_j toward -target, recurrent links only (x unit)
+  double error_i = 0;                             ///< last error E_i of Eq 3.7 toward the target (x unit)
+  double error_j = 0;  ///< last error E_j toward -target, recurrent links only (x unit)
 };
 
 class Network {
@@ -92,7 +92,8 @@ class Network {
                        double b_ji = 0);
   /// add an adaptive link toward phi_ij (cycles), weights starting at zero; returns its index.
   /// Throws std::invalid_argument for bad parameters or an epoch longer than either oscillator's period.
-  std::size_t add_adaptive_link(std::size_t i, std::size_t j, double phi_ij, LinkType type, const AdaptParams& p);
+  std::size_t add_adaptive_link(std::size_t i, std::size_t j, double phi_ij, LinkType type,
+                                const AdaptParams& p);
 
   /// change an adaptive link's target phase difference phi_ij (cycles), e.g. to switch gait
   void set_target(std::size_t link, double phi_ij);

@@ -1,8 +1,8 @@
 #pragma once
 /// The nonlinear oscillator of the seed's Eq 3.5 and the harmonic oscillator of Eq 4.1.
 ///
-/// State (x, v): x is the output (any unit, e.g. a joint angle in rad), v = tau dx/dt has the same unit. On the
-/// limit cycle x = A sin(theta) + x~ and v = A cos(theta) with A = sqrt(E) and dtheta/dt = 1/tau, so the
+/// State (x, v): x is the output (any unit, e.g. a joint angle in rad), v = tau dx/dt has the same unit. On
+/// the limit cycle x = A sin(theta) + x~ and v = A cos(theta) with A = sqrt(E) and dtheta/dt = 1/tau, so the
 /// frequency is nu = 1/(2 pi tau). The free functions below are the pieces of Eq 3.5; Network (network.hpp)
 /// integrates many oscillators together.
 #include <algorithm>
@@ -34,10 +34,14 @@ struct OscillatorParams {
 void validate(const OscillatorParams& p);
 
 /// amplitude estimate A = ((x - x~)^2 + v^2)^(1/2) (x unit)
-inline double amplitude(const OscillatorParams& p, double x, double v) { return std::hypot(x - p.x_ref, v); }
+inline double amplitude(const OscillatorParams& p, double x, double v) {
+  return std::hypot(x - p.x_ref, v);
+}
 
 /// oscillation angle theta in (-pi, pi], defined by x - x~ = A sin(theta), v = A cos(theta) (rad)
-inline double angle(const OscillatorParams& p, double x, double v) { return std::atan2(x - p.x_ref, v); }
+inline double angle(const OscillatorParams& p, double x, double v) {
+  return std::atan2(x - p.x_ref, v);
+}
 
 /// tau dv/dt of Eq 3.5 for a coupling sum `gamma` (x unit)
 inline double tau_vdot(const OscillatorParams& p, double x, double v, double gamma) {
@@ -46,7 +50,8 @@ inline double tau_vdot(const OscillatorParams& p, double x, double v, double gam
 }
 
 /// the normaliser of Gamma_j: A_j, but never below `floor` sqrt(E_j). Below the floor the normalised inputs
-/// fade linearly to zero instead of dividing by (nearly) zero: an oscillator at rest has no direction to pass on.
+/// fade linearly to zero instead of dividing by (nearly) zero: an oscillator at rest has no direction to pass
+/// on.
 inline double coupling_norm(const OscillatorParams& pj, double xj, double vj, double floor) {
   return std::max(amplitude(pj, xj, vj), floor * std::sqrt(pj.energy));
 }
