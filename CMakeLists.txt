@@ -27,6 +27,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Pagmo REQUIRED)
 
 # the library: every .cpp under src/ (one folder per subsystem)
 file(GLOB_RECURSE MODLOCO_SOURCES CONFIGURE_DEPENDS src/*.cpp)
@@ -39,7 +40,7 @@ target_include_directories(modloco
 target_compile_definitions(modloco PRIVATE dDOUBLE)
 target_link_libraries(modloco
   PRIVATE PkgConfig::ODE GSL::gsl tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-          ZLIB::ZLIB)
+          ZLIB::ZLIB Pagmo::pagmo)
 target_compile_options(modloco PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${MODLOCO_WARNINGS_AS_ERRORS}>:-Werror>)
 set_target_properties(modloco PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
