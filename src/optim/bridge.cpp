@@ -1,0 +1,137 @@
+// The ledger every evaluation of a run goes through, and the pagmo problem that forwards to it.
+#include "optim/bridge.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace modloco::optim::detail {
+
+namespace {
+bool same_bits(const Genes& a, const Genes& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+}  // namespace
+
+void Ledger::begin_step(Mode m) {
+  cache_.clear();
+  recorded_.clear();
+  mode_ = m;
+}
+
+void Ledger::end_step() {
+  for (const auto& e : cache_)
+    if (!e.used) ++unused_prefetch_;
+  cache_.clear();
+  recorded_.clear();
+  mode_ = Mode::direct;
+}
+
+Genes Ledger::clip(const Genes& x) const {
+  if (x.size() != problem_.dimension())
+    throw std::logic_error("optim: an algorithm proposed " + std::to_string(x.size()) +
+                           " genes, the problem has " + std::to_string(problem_.dimension()));
+  Genes y(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::isnan(x[i]))
+      throw std::logic_error("optim: an algorithm proposed NaN for gene " + std::to_string(i));
+    y[i] = std::clamp(x[i], problem_.lower[i], problem_.upper[i]);
+  }
+  return y;
+}
+
+Ledger::Entry* Ledger::find(const Genes& x) {
+  for (auto& e : cache_)
+    if (same_bits(e.x, x)) return &e;
+  return nullptr;
+}
+
+std::vector<double> Ledger::evaluate(const std::vector<Genes>& xs) {
+  std::vector<Genes> clipped;
+  clipped.reserve(xs.size());
+  for (const auto& x : xs) clipped.push_back(clip(x));
+  // the batch: candidates not answered yet, each once, in order of first appearance
+  std::vector<Genes> batch;
+  for (const auto& x : clipped) {
+    if (find(x)) continue;
+    bool dup = false;
+    for (const auto& b : batch)
+      if (same_bits(b, x)) {
+        dup = true;
+        break;
+      }
+    if (!dup) batch.push_back(x);
+  }
+  if (!batch.empty()) {
+    std::vector<Evaluation> res = evaluator_.evaluate(batch);
+    if (res.size() != batch.size())
+      throw std::runtime_error("optim: the evaluator returned " + std::to_string(res.size()) +
+                               " results for " + std::to_string(batch.size()) + " candidates");
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      ++evaluations_;
+      sim_seconds_ += res[i].sim_seconds;
+      if (!best_.valid || res[i].fitness > best_.eval.fitness) {
+        best_.valid = true;
+        best_.genes = batch[i];
+        best_.eval = res[i];
+        best_.at_evaluation = evaluations_;
+        best_.at_seconds = sim_seconds_;
+      }
+      cache_.push_back({std::move(batch[i]), res[i].fitness, false});
+    }
+  }
+  std::vector<double> out;
+  out.reserve(clipped.size());
+  for (const auto& x : clipped) {
+    Entry* e = find(x);
+    e->used = true;
+    out.push_back(e->fitness);
+  }
+  return out;
+}
+
+pagmo::vector_double Ledger::minimised(const std::vector<Genes>& xs) {
+  if (mode_ == Mode::record) {
+    for (const auto& x : xs) recorded_.push_back(clip(x));
+    return pagmo::vector_double(xs.size(), 0.0);
+  }
+  std::vector<double> f = evaluate(xs);
+  for (double& v : f) v = -v;
+  return f;
+}
+
+void Ledger::evaluate_recorded() {
+  std::vector<Genes> rec = std::move(recorded_);
+  recorded_.clear();
+  if (rec.empty()) return;
+  evaluate(rec);
+  // answers count as used only when the real pass asks for them
+  for (auto& e : cache_) e.used = false;
+}
+
+Ledger& PagmoProblem::ledger() const {
+  if (!ledger_) throw std::logic_error("optim: the pagmo problem has no ledger attached");
+  return *ledger_;
+}
+
+pagmo::vector_double PagmoProblem::fitness(const pagmo::vector_double& x) const {
+  return ledger().minimised({x});
+}
+
+pagmo::vector_double PagmoProblem::batch_fitness(const pagmo::vector_double& dvs) const {
+  const std::size_t d = lo_.size();
+  if (d == 0 || dvs.size() % d != 0)
+    throw std::invalid_argument("optim: a batch of " + std::to_string(dvs.size()) +
+                                " values is not a whole number of " + std::to_string(d) + "-gene candidates");
+  std::vector<Genes> xs(dvs.size() / d);
+  for (std::size_t i = 0; i < xs.size(); ++i)
+    xs[i].assign(dvs.begin() + static_cast<std::ptrdiff_t>(i * d),
+                 dvs.begin() + static_cast<std::ptrdiff_t>((i + 1) * d));
+  return ledger().minimised(xs);
+}
+
+}  // namespace modloco::optim::detail
+
+PAGMO_S11N_PROBLEM_IMPLEMENT(modloco::optim::detail::PagmoProblem)
