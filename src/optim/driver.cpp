@@ -1,0 +1,567 @@
+// The optimisation loop: one step (generation, draw, annealing level) at a time until the simulated-time
+// budget is spent; after each step a log row, best.json and an atomic checkpoint, in that order, so a kill
+// at any moment loses at most the step in flight and a resume redoes it identically.
+#include "modloco/optim/driver.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <boost/archive/text_iarchive.hpp>
+#include <boost/archive/text_oarchive.hpp>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <pagmo/algorithm.hpp>
+#include <pagmo/population.hpp>
+#include <pagmo/problem.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "modloco/files.hpp"
+#include "modloco/plot.hpp"
+#include "modloco/rng.hpp"
+#include "modloco/version.hpp"
+#include "optim/bridge.hpp"
+#include "optim/registry.hpp"
+#include "optim/uda.hpp"
+
+namespace modloco::optim {
+
+namespace {
+
+using nlohmann::json;
+constexpr int kCheckpointVersion = 1;
+constexpr const char* kLogHeader = "step,evaluations,sim_seconds,best,current,temperature\n";
+constexpr std::uint64_t kStallSteps = 1000;
+
+std::string fmt(double v) {
+  char buf[64];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, end);
+}
+
+std::string hex(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::uint64_t hash_doubles(const std::vector<double>& v, std::uint64_t h) {
+  return fnv1a(std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double)), h);
+}
+
+// what a resumed run must share with the one that wrote the checkpoint
+std::string problem_signature(const Problem& p) {
+  std::uint64_t h = fnv1a(p.name);
+  h = hash_doubles(p.lower, h);
+  h = hash_doubles(p.upper, h);
+  h = hash_doubles({p.sim_seconds}, h);
+  for (const auto& b : p.blocks) {
+    std::string s = "|";
+    for (std::size_t g : b) s += std::to_string(g) + ",";
+    h = fnv1a(s, h);
+  }
+  return hex(h);
+}
+
+// SIGINT/SIGTERM during a run: note it, and let a second one act as usual
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_stop = 1;
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  ::sigemptyset(&dfl.sa_mask);
+  ::sigaction(sig, &dfl, nullptr);
+}
+
+class SignalGuard {
+ public:
+  explicit SignalGuard(bool on) : on_(on) {
+    g_stop = 0;
+    if (!on_) return;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    ::sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    ::sigaction(SIGINT, &sa, &old_int_);
+    ::sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    if (!on_) return;
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  bool on_;
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+struct LogRow {
+  std::uint64_t step, evaluations;
+  double sim_seconds, best, current;
+  std::optional<double> temperature;
+  std::string text() const {
+    return std::to_string(step) + "," + std::to_string(evaluations) + "," + fmt(sim_seconds) + "," +
+           fmt(best) + "," + fmt(current) + "," + (temperature ? fmt(*temperature) : std::string()) + "\n";
+  }
+};
+
+void append_durably(const std::filesystem::path& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw std::runtime_error(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw std::runtime_error(path.string() + ": cannot append: " + why);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  ::fdatasync(fd);
+  ::close(fd);
+}
+
+json genes_json(const Genes& g) {
+  json a = json::array();
+  for (double v : g) a.push_back(v);
+  return a;
+}
+
+Genes genes_from(const json& a) {
+  Genes g;
+  for (const auto& v : a) g.push_back(v.get<double>());
+  return g;
+}
+
+const char* status_name(RunStatus s, bool running) {
+  if (running) return "running";
+  switch (s) {
+    case RunStatus::complete:
+      return "complete";
+    case RunStatus::interrupted:
+      return "interrupted";
+    case RunStatus::stalled:
+      return "stalled";
+  }
+  return "?";
+}
+
+std::string plot_script(const std::string& title, double total_seconds) {
+  double div = 1;
+  std::string unit = "s";
+  if (total_seconds >= 2 * 86400) {
+    div = 86400;
+    unit = "d";
+  } else if (total_seconds >= 2 * 3600) {
+    div = 3600;
+    unit = "h";
+  } else if (total_seconds >= 120) {
+    div = 60;
+    unit = "min";
+  }
+  std::ostringstream s;
+  s << "set datafile separator ','\n"
+    << "set title '" << title << "'\n"
+    << "set xlabel 'cumulative simulated time (" << unit << ")'\n"
+    << "set ylabel 'fitness'\n"
+    << "set grid\nset key bottom right\n"
+    << "plot 'log.csv' skip 1 using ($3/" << fmt(div)
+    << "):5 with points pt 7 ps 0.4 lc rgb '#9ecae1' title 'current', \\\n"
+    << "     'log.csv' skip 1 using ($3/" << fmt(div)
+    << "):4 with steps lw 2 lc rgb '#08519c' title 'best so far'\n";
+  return s.str();
+}
+
+class Run {
+ public:
+  Run(const Problem& problem, BatchEvaluator& evaluator, const Settings& settings, std::filesystem::path dir)
+      : problem_(problem), settings_(settings), dir_(std::move(dir)) {
+    validate(problem_);
+    if (!(settings_.budget_seconds > 0) || !std::isfinite(settings_.budget_seconds))
+      throw std::invalid_argument("optim: the budget must be a finite number of simulated seconds > 0, got " +
+                                  fmt(settings_.budget_seconds));
+    if (!settings_.initial.empty()) {
+      if (settings_.initial.size() != problem_.dimension())
+        throw std::invalid_argument("optim: the initial point has " +
+                                    std::to_string(settings_.initial.size()) + " genes, the problem has " +
+                                    std::to_string(problem_.dimension()));
+      for (std::size_t i = 0; i < settings_.initial.size(); ++i)
+        if (!(settings_.initial[i] >= problem_.lower[i] && settings_.initial[i] <= problem_.upper[i]))
+          throw std::invalid_argument("optim: gene " + std::to_string(i) + " of the initial point (" +
+                                      fmt(settings_.initial[i]) + ") is outside [" + fmt(problem_.lower[i]) +
+                                      ", " + fmt(problem_.upper[i]) + "]");
+    }
+    try {
+      meta_ = json::parse(settings_.meta_json);
+    } catch (const json::exception& e) {
+      throw std::invalid_argument(std::string("optim: meta_json is not JSON: ") + e.what());
+    }
+    if (!meta_.is_object()) throw std::invalid_argument("optim: meta_json must be a JSON object");
+    options_ = detail::effective_options(settings_.algo, settings_.options);
+    built_ = detail::build_algorithm(settings_.algo, settings_.options, settings_.seed, problem_);
+    ledger_ = std::make_shared<detail::Ledger>(problem_, evaluator);
+  }
+
+  RunResult go(bool resume, const std::function<void(const Progress&)>& progress) {
+    prepare_output_dir(dir_);
+    SignalGuard guard(settings_.handle_signals);
+    RunResult r;
+    const std::filesystem::path ck = dir_ / "checkpoint";
+    if (resume) {
+      if (!std::filesystem::exists(ck))
+        throw std::runtime_error(ck.string() + ": no checkpoint to resume from");
+      load(read_file(ck), ck.string());
+      rebuild_log();
+      remove_stale_temporaries();
+      r.resumed = true;
+    } else {
+      if (std::filesystem::exists(ck))
+        throw std::runtime_error(dir_.string() +
+                                 " already holds a checkpoint: resume it, or choose another folder");
+      std::error_code ec;
+      std::filesystem::remove(dir_ / "log.csv", ec);
+      write_file_atomic(dir_ / "log.csv", kLogHeader);
+      initialise();
+      record_step(progress);
+    }
+    RunStatus status = RunStatus::complete;
+    while (ledger_->sim_seconds() < settings_.budget_seconds) {
+      if (empty_steps_ >= kStallSteps) {
+        status = RunStatus::stalled;
+        break;
+      }
+      if (g_stop) {
+        status = RunStatus::interrupted;
+        break;
+      }
+      step();
+      record_step(progress);
+    }
+    write_best(status, false);
+    r.plotted = plot();
+    r.status = status;
+    r.steps = step_;
+    r.evaluations = ledger_->evaluations();
+    r.sim_seconds = ledger_->sim_seconds();
+    const detail::Best& b = ledger_->best();
+    r.best_genes = b.genes;
+    r.best = b.eval;
+    r.best_at_evaluation = b.at_evaluation;
+    r.best_at_seconds = b.at_seconds;
+    r.unused_prefetch = ledger_->unused_prefetch();
+    return r;
+  }
+
+ private:
+  unsigned seed32(std::string_view purpose) const {
+    return static_cast<unsigned>(derive_seed(settings_.seed, 0, purpose) & 0xffffffffu);
+  }
+
+  void initialise() {
+    Rng rng(derive_seed(settings_.seed, 0, "initial population"));
+    std::vector<Genes> xs(built_.population, Genes(problem_.dimension()));
+    for (auto& x : xs)
+      for (std::size_t g = 0; g < x.size(); ++g) x[g] = rng.uniform(problem_.lower[g], problem_.upper[g]);
+    if (!settings_.initial.empty()) xs[0] = settings_.initial;
+    ledger_->begin_step(detail::Ledger::Mode::direct);
+    const std::vector<double> f = ledger_->evaluate(xs);
+    ledger_->end_step();
+    detail::PagmoProblem udp(problem_.lower, problem_.upper, problem_.name);
+    udp.attach(ledger_);
+    pop_ = pagmo::population(pagmo::problem{std::move(udp)}, 0u, seed32("pagmo population"));
+    for (std::size_t i = 0; i < xs.size(); ++i) pop_.push_back(xs[i], {-f[i]});
+    step_ = 0;
+  }
+
+  void step() {
+    const std::uint64_t before = ledger_->evaluations();
+    if (built_.prefetch) {
+      ledger_->begin_step(detail::Ledger::Mode::record);
+      {
+        const pagmo::algorithm rehearsal = built_.algo;
+        rehearsal.evolve(pop_);
+      }
+      ledger_->set_mode(detail::Ledger::Mode::replay);
+      ledger_->evaluate_recorded();
+    } else {
+      ledger_->begin_step(detail::Ledger::Mode::direct);
+    }
+    pop_ = built_.algo.evolve(pop_);
+    ledger_->end_step();
+    ++step_;
+    empty_steps_ = ledger_->evaluations() == before ? empty_steps_ + 1 : 0;
+  }
+
+  std::optional<double> temperature() const {
+    if (step_ == 0) return std::nullopt;
+    if (const auto* sa = built_.algo.extract<detail::BoltzmannAnnealing>()) return sa->last_temperature();
+    return std::nullopt;
+  }
+
+  void record_step(const std::function<void(const Progress&)>& progress) {
+    const detail::Best& b = ledger_->best();
+    const double current = -pop_.get_f()[pop_.best_idx()][0];
+    LogRow row{step_, ledger_->evaluations(), ledger_->sim_seconds(), b.eval.fitness, current, temperature()};
+    append_durably(dir_ / "log.csv", row.text());
+    ++log_rows_;
+    write_best(RunStatus::complete, true);
+    write_file_atomic(dir_ / "checkpoint", checkpoint_text());
+    if (progress) {
+      Progress p;
+      p.fraction = std::min(1.0, ledger_->sim_seconds() / settings_.budget_seconds);
+      p.step = step_;
+      p.evaluations = ledger_->evaluations();
+      p.sim_seconds = ledger_->sim_seconds();
+      p.best_fitness = b.eval.fitness;
+      p.current_fitness = current;
+      p.temperature = row.temperature;
+      progress(p);
+    }
+  }
+
+  json identity() const {
+    json o = json::object();
+    for (const auto& [k, v] : options_) o[k] = v;
+    return {{"algo", settings_.algo},
+            {"seed", settings_.seed},
+            {"options", o},
+            {"problem", problem_.name},
+            {"dimension", problem_.dimension()},
+            {"problem_signature", problem_signature(problem_)},
+            {"initial", settings_.initial.empty() ? std::string() : hex(hash_doubles(settings_.initial, 0))}};
+  }
+
+  std::string checkpoint_text() const {
+    std::ostringstream ss;
+    {
+      boost::archive::text_oarchive oa(ss);
+      oa << built_.algo;
+      oa << pop_;
+    }
+    const detail::Best& b = ledger_->best();
+    json j = {{"format", "modloco optimisation checkpoint"},
+              {"version", kCheckpointVersion},
+              {"identity", identity()},
+              {"budget_seconds", settings_.budget_seconds},
+              {"step", step_},
+              {"empty_steps", empty_steps_},
+              {"evaluations", ledger_->evaluations()},
+              {"sim_seconds", ledger_->sim_seconds()},
+              {"unused_prefetch", ledger_->unused_prefetch()},
+              {"log_rows", log_rows_},
+              {"best",
+               {{"genes", genes_json(b.genes)},
+                {"fitness", b.eval.fitness},
+                {"info", b.eval.info},
+                {"sim_seconds", b.eval.sim_seconds},
+                {"at_evaluation", b.at_evaluation},
+                {"at_seconds", b.at_seconds}}},
+              {"pagmo", ss.str()}};
+    return j.dump(1) + "\n";
+  }
+
+  void load(const std::string& text, const std::string& source) {
+    json j;
+    try {
+      j = json::parse(text);
+      if (j.at("format") != "modloco optimisation checkpoint")
+        throw std::runtime_error(source + ": not a modloco optimisation checkpoint");
+      if (j.at("version") != kCheckpointVersion)
+        throw std::runtime_error(source + ": checkpoint version " + j.at("version").dump() +
+                                 ", this build reads " + std::to_string(kCheckpointVersion));
+      const json mine = identity();
+      const json& theirs = j.at("identity");
+      for (auto it = mine.begin(); it != mine.end(); ++it)
+        if (!theirs.contains(it.key()) || theirs.at(it.key()) != it.value())
+          throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
+                                      (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
+                                      ", this run's is " + it.value().dump());
+      step_ = j.at("step").get<std::uint64_t>();
+      empty_steps_ = j.at("empty_steps").get<std::uint64_t>();
+      log_rows_ = j.at("log_rows").get<std::uint64_t>();
+      detail::Best b;
+      const json& jb = j.at("best");
+      b.valid = true;
+      b.genes = genes_from(jb.at("genes"));
+      b.eval = {jb.at("fitness").get<double>(), jb.at("info").get<std::string>(),
+                jb.at("sim_seconds").get<double>()};
+      b.at_evaluation = jb.at("at_evaluation").get<std::uint64_t>();
+      b.at_seconds = jb.at("at_seconds").get<double>();
+      ledger_->restore(j.at("evaluations").get<std::uint64_t>(), j.at("sim_seconds").get<double>(),
+                       std::move(b), j.at("unused_prefetch").get<std::uint64_t>());
+      std::istringstream ss(j.at("pagmo").get<std::string>());
+      boost::archive::text_iarchive ia(ss);
+      pagmo::algorithm algo;
+      ia >> algo;
+      ia >> pop_;
+      built_.algo = std::move(algo);
+    } catch (const json::exception& e) {
+      throw std::runtime_error(source + ": damaged checkpoint: " + e.what());
+    } catch (const boost::archive::archive_exception& e) {
+      throw std::runtime_error(source + ": damaged checkpoint state: " + e.what());
+    }
+    auto* udp = pop_.get_problem().extract<detail::PagmoProblem>();
+    if (!udp) throw std::runtime_error(source + ": the checkpoint's population is not a modloco problem");
+    udp->attach(ledger_);
+  }
+
+  // a process killed while writing leaves its temporary file behind (write_file_atomic names them
+  // <file>.tmp.<pid>)
+  void remove_stale_temporaries() const {
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
+      const std::string n = e.path().filename().string();
+      for (const char* f : {"checkpoint.tmp.", "best.json.tmp.", "log.csv.tmp."})
+        if (n.rfind(f, 0) == 0 && n != std::string(f) + std::to_string(::getpid()))
+          std::filesystem::remove(e.path(), ec);
+    }
+  }
+
+  // keep the header and the rows the checkpoint knows about; later rows belong to a step that will be redone
+  void rebuild_log() {
+    const std::filesystem::path p = dir_ / "log.csv";
+    std::string text;
+    try {
+      text = read_file(p);
+    } catch (const std::exception&) {
+      throw std::runtime_error(p.string() +
+                               ": missing: cannot resume without the log the checkpoint continues");
+    }
+    std::size_t pos = 0;
+    for (std::uint64_t line = 0; line < log_rows_ + 1; ++line) {
+      const std::size_t nl = text.find('\n', pos);
+      if (nl == std::string::npos)
+        throw std::runtime_error(p.string() + ": has " + std::to_string(line == 0 ? 0 : line - 1) +
+                                 " rows, the checkpoint expects " + std::to_string(log_rows_));
+      pos = nl + 1;
+    }
+    if (text.compare(0, std::strlen(kLogHeader), kLogHeader) != 0)
+      throw std::runtime_error(p.string() + ": not a modloco optimisation log");
+    if (pos != text.size()) write_file_atomic(p, text.substr(0, pos));
+  }
+
+  void write_best(RunStatus status, bool running) const {
+    const detail::Best& b = ledger_->best();
+    json o = json::object();
+    for (const auto& [k, v] : options_) o[k] = v;
+    json j = {{"algo", settings_.algo},
+              {"seed", settings_.seed},
+              {"options", o},
+              {"problem", problem_.name},
+              {"fitness", b.eval.fitness},
+              {"info", b.eval.info},
+              {"genes", genes_json(b.genes)},
+              {"evaluation_sim_seconds", b.eval.sim_seconds},
+              {"found_at", {{"evaluation", b.at_evaluation}, {"sim_seconds", b.at_seconds}}},
+              {"evaluations", ledger_->evaluations()},
+              {"sim_seconds", ledger_->sim_seconds()},
+              {"steps", step_},
+              {"budget_seconds", settings_.budget_seconds},
+              {"status", status_name(status, running)},
+              {"modloco_version", version()},
+              {"meta", meta_}};
+    write_file_atomic(dir_ / "best.json", j.dump(2) + "\n");
+  }
+
+  bool plot() const {
+    const std::string title =
+        settings_.algo + ", seed " + std::to_string(settings_.seed) + ": " + problem_.name;
+    std::string safe;
+    for (char c : title) safe += (c == '\'' ? '"' : c);
+    return plot_with_gnuplot(dir_, "progress", plot_script(safe, ledger_->sim_seconds()));
+  }
+
+  const Problem& problem_;
+  const Settings& settings_;
+  std::filesystem::path dir_;
+  json meta_;
+  detail::Options options_;
+  detail::BuiltAlgorithm built_;
+  std::shared_ptr<detail::Ledger> ledger_;
+  pagmo::population pop_;
+  std::uint64_t step_ = 0;
+  std::uint64_t empty_steps_ = 0;
+  std::uint64_t log_rows_ = 0;
+};
+
+}  // namespace
+
+RunResult run_optimisation(const Problem& problem, BatchEvaluator& evaluator, const Settings& settings,
+                           const std::filesystem::path& out_dir, bool resume,
+                           const std::function<void(const Progress&)>& progress) {
+  Run run(problem, evaluator, settings, out_dir);
+  return run.go(resume, progress);
+}
+
+double parse_budget(std::string_view text) {
+  const std::string orig(text);
+  auto bad = [&](const std::string& why) {
+    return std::invalid_argument(
+        "optim: budget '" + orig + "' " + why +
+        " (use a number of simulated seconds, or with s, m, h or d: 600s, 90m, 5h, 2d)");
+  };
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.front()))) text.remove_prefix(1);
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.remove_suffix(1);
+  if (text.empty()) throw bad("is empty");
+  double mult = 1;
+  switch (text.back()) {
+    case 's':
+      mult = 1;
+      text.remove_suffix(1);
+      break;
+    case 'm':
+      mult = 60;
+      text.remove_suffix(1);
+      break;
+    case 'h':
+      mult = 3600;
+      text.remove_suffix(1);
+      break;
+    case 'd':
+      mult = 86400;
+      text.remove_suffix(1);
+      break;
+    default:
+      break;
+  }
+  double v = 0;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  auto [p, ec] = std::from_chars(b, e, v);
+  if (text.empty() || ec != std::errc() || p != e) throw bad("is not a duration");
+  if (!std::isfinite(v)) throw bad("is not finite");
+  if (!(v > 0)) throw bad("must be more than zero");
+  const double s = v * mult;
+  if (!std::isfinite(s)) throw bad("is too large");
+  return s;
+}
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds)) return "?";
+  if (seconds < 0) seconds = 0;
+  char buf[64];
+  if (seconds < 60)
+    std::snprintf(buf, sizeof buf, "%.0f s", seconds);
+  else if (seconds < 3600)
+    std::snprintf(buf, sizeof buf, "%d min %02d s", int(seconds / 60), int(seconds) % 60);
+  else if (seconds < 86400)
+    std::snprintf(buf, sizeof buf, "%d h %02d min", int(seconds / 3600), int(seconds / 60) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%d d %02d h", int(seconds / 86400), int(seconds / 3600) % 24);
+  return buf;
+}
+
+}  // namespace modloco::optim
