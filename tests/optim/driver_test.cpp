@@ -23,6 +23,17 @@ using nlohmann::json;
 
 namespace {
 
+// tests remove their folders when they pass; the per-process scratch folder goes at the end if it is empty
+class ScratchCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove(scratch_base(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kScratchCleanup =
+    ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
+
 Settings make_settings(const std::string& algo, double budget, std::uint64_t seed = 1) {
   Settings s;
   s.algo = algo;
@@ -203,10 +214,12 @@ TEST(OptimDriver, ResumeRefusesAnotherRunsCheckpoint) {
               run_optimisation(q, evq, make_settings("ga", 300 * 20.0), dir, true);
             }).find("problem"),
             std::string::npos);
+  const fs::path empty = fresh_dir("empty");
   EXPECT_NE(message_of([&] {
-              run_optimisation(p, ev, make_settings("ga", 1), fresh_dir("empty"), true);
+              run_optimisation(p, ev, make_settings("ga", 1), empty, true);
             }).find("no checkpoint to resume from"),
             std::string::npos);
+  fs::remove_all(empty);
   // the same settings with a larger budget continue it; equal to a run made with that budget from the start
   run_optimisation(p, ev, make_settings("ga", 600 * 20.0), dir, true);
   const fs::path ref = fresh_dir("identity_ref");

@@ -79,10 +79,14 @@ inline std::string slurp(const fs::path& p) {
 
 /// a fresh empty folder unique to this process; in /dev/shm when there is one, because every step of a run
 /// fsyncs its checkpoint and on a disk that alone would make these tests slow
-inline fs::path fresh_dir(const std::string& name) {
+inline fs::path scratch_base() {
   std::error_code ec;
   const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
-  const fs::path d = base / ("modloco_optim_" + std::to_string(::getpid())) / name;
+  return base / ("modloco_optim_" + std::to_string(::getpid()));
+}
+
+inline fs::path fresh_dir(const std::string& name) {
+  const fs::path d = scratch_base() / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
