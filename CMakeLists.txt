@@ -44,6 +44,19 @@ target_link_libraries(modloco
 target_compile_options(modloco PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${MODLOCO_WARNINGS_AS_ERRORS}>:-Werror>)
 set_target_properties(modloco PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# MPI is optional: with it, `mpirun -np N modloco sweep` spreads runs over ranks (docs/sweeps.md)
+option(MODLOCO_WITH_MPI "Distribute sweeps over MPI ranks when MPI is found" ON)
+if(MODLOCO_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+if(MPI_C_FOUND)
+  target_link_libraries(modloco PRIVATE MPI::MPI_C)
+  target_compile_definitions(modloco PRIVATE MODLOCO_HAVE_MPI=1)
+else()
+  target_compile_definitions(modloco PRIVATE MODLOCO_HAVE_MPI=0)
+  message(STATUS "modloco: MPI not found (Debian: libopenmpi-dev): sweeps use local worker processes only")
+endif()
+
 configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/modloco_version.hpp @ONLY)
 
 # the command line: parses, calls the library, prints

@@ -1,0 +1,162 @@
+// One run of a sweep as a task (input and output bytes) and as a self-checking line of runs.jsonl.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "modloco/assembly.hpp"
+#include "modloco/config.hpp"
+#include "modloco/results.hpp"
+#include "modloco/rng.hpp"
+#include "modloco/sweep.hpp"
+#include "modloco/version.hpp"
+
+namespace modloco {
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr const char* kCheckKey = ",\"check\":\"";
+// `,"check":"` + 16 hex digits + `"}`
+constexpr std::size_t kCheckSuffix = 10 + 16 + 2;
+
+std::string hex16(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+// a parameter's canonical text as a JSON value of its type
+json typed_value(const std::string& key, const std::string& text) {
+  for (const auto& p : parameter_table()) {
+    if (p.key != key) continue;
+    if (p.type == "float") return std::stod(text);
+    if (p.type == "integer") return std::stoll(text);
+    if (p.type == "bool") return text == "true";
+    break;
+  }
+  return text;
+}
+
+json assemble_result(const Scenario& s) {
+  auto world = make_assembly_world(s);
+  const AssemblyRun run = run_assembly(*world, s.assembly.time);
+  const json full = json::parse(assembly_metrics_json(s, *world, run));
+  json r;
+  for (const char* k : {"components", "mean_group_size", "mean_connections_per_module", "docks",
+                        "largest_group", "singletons", "mean_docked_group_size", "exploded", "explosion",
+                        "sim_time", "steps", "docking_tests", "config_hash", "version"})
+    r[k] = full.at(k);
+  json sizes = json::array();
+  for (const auto& g : full.at("groups")) sizes.push_back(g.size());
+  r["group_sizes"] = sizes;
+  return r;
+}
+
+}  // namespace
+
+const std::vector<std::string>& sweep_metric_names(const std::string& command) {
+  static const std::vector<std::string> assemble = {
+      "components", "mean_group_size", "mean_connections_per_module", "docks", "largest_group", "singletons"};
+  if (command == "assemble") return assemble;
+  throw std::invalid_argument("sweep: no metrics for command '" + command + "'");
+}
+
+std::string sweep_task_input(const SweepDesign& d, const SweepRun& r) {
+  return json{
+      {"command", d.command}, {"config", dump_toml(r.scenario)}, {"config_hash", config_hash(r.scenario)}}
+      .dump();
+}
+
+std::string run_sweep_task(const std::string& input) {
+  const auto t0 = std::chrono::steady_clock::now();
+  json in;
+  try {
+    in = json::parse(input);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(std::string("sweep task: damaged input: ") + e.what());
+  }
+  if (!in.is_object() || !in.contains("command") || !in.contains("config") || !in.contains("config_hash"))
+    throw std::runtime_error("sweep task: input lacks command, config or config_hash");
+  Scenario s;
+  apply_toml(s, in["config"].get<std::string>(), "sweep task");
+  validate(s);
+  // the scenario travels as text: it must read back to the very same values
+  if (config_hash(s) != in["config_hash"].get<std::string>())
+    throw std::runtime_error("sweep task: config read back as " + config_hash(s) + ", sent as " +
+                             in["config_hash"].get<std::string>());
+  const std::string command = in["command"].get<std::string>();
+  json result;
+  if (command == "assemble")
+    result = assemble_result(s);
+  else
+    throw std::runtime_error("sweep task: unknown command '" + command + "'");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return json{{"result", result}, {"wall_s", std::round(wall * 1000) / 1000}}.dump();
+}
+
+std::string encode_sweep_record(const SweepDesign& d, const SweepRun& r, const std::string& task_output,
+                                const std::string& worker) {
+  const json out = json::parse(task_output);
+  json params = json::object();
+  const auto c = d.coordinates(r.setting);
+  for (std::size_t a = 0; a < d.axes.size(); ++a)
+    params[d.axes[a].key] = typed_value(d.axes[a].key, d.axes[a].values[c[a]]);
+  const json body = {{"run", r.index},
+                     {"setting", r.setting},
+                     {"repetition", r.repetition},
+                     {"seed", r.seed},
+                     {"params", params},
+                     {"sweep", d.fingerprint},
+                     {"config_hash", config_hash(r.scenario)},
+                     {"result", out.at("result")},
+                     {"wall_s", out.at("wall_s")},
+                     {"worker", worker}};
+  std::string text = body.dump();
+  text.pop_back();  // the closing brace: the check closes the object
+  return text + kCheckKey + hex16(fnv1a(text)) + "\"}";
+}
+
+std::optional<SweepRecord> decode_sweep_record(const SweepDesign& d, const std::string& line,
+                                               std::string* why) {
+  auto no = [&](const std::string& w) -> std::optional<SweepRecord> {
+    if (why) *why = w;
+    return std::nullopt;
+  };
+  if (line.size() < kCheckSuffix + 2) return no("too short");
+  const std::size_t body_len = line.size() - kCheckSuffix;
+  if (line.compare(body_len, 10, kCheckKey) != 0 || line.compare(line.size() - 2, 2, "\"}") != 0)
+    return no("cut short (no check at its end)");
+  const std::string_view body(line.data(), body_len);
+  if (hex16(fnv1a(body)) != line.substr(body_len + 10, 16)) return no("check does not match its text");
+  json j;
+  try {
+    j = json::parse(line);
+  } catch (const json::exception&) {
+    return no("not JSON");
+  }
+  try {
+    if (j.at("sweep").get<std::string>() != d.fingerprint) return no("from another sweep");
+    const auto run = j.at("run").get<std::uint64_t>();
+    if (run >= d.runs())
+      return no("run " + std::to_string(run) + " beyond the sweep's " + std::to_string(d.runs()));
+    const SweepRun r = sweep_run(d, run);
+    if (j.at("setting").get<std::size_t>() != r.setting || j.at("repetition").get<int>() != r.repetition ||
+        j.at("seed").get<std::uint64_t>() != r.seed ||
+        j.at("config_hash").get<std::string>() != config_hash(r.scenario))
+      return no("run " + std::to_string(run) +
+                " does not match the sweep's setting, repetition, seed or config");
+    SweepRecord rec;
+    rec.run = run;
+    rec.line = line;
+    const json& res = j.at("result");
+    for (const auto& m : sweep_metric_names(d.command)) rec.values.emplace_back(m, res.at(m).get<double>());
+    rec.exploded = res.at("exploded").get<bool>();
+    return rec;
+  } catch (const json::exception& e) {
+    return no(std::string("missing or mistyped field: ") + e.what());
+  }
+}
+
+}  // namespace modloco
