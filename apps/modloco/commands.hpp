@@ -23,6 +23,8 @@ struct ScenarioFlags {
   void add_to(CLI::App* app);
   /// defaults, then the file, then --set, then the command's own overrides; throws ConfigError
   Scenario build(const std::function<void(Scenario&)>& overrides = {}) const;
+  /// the same on top of `base` instead of the defaults
+  Scenario build_from(Scenario base, const std::function<void(Scenario&)>& overrides = {}) const;
 };
 
 void add_config_command(CLI::App& app, Action& action);
@@ -30,7 +32,7 @@ void add_assemble_command(CLI::App& app, Action& action);
 void add_gaits_command(CLI::App& app, Action& action);
 void add_view_command(CLI::App& app, Action& action);
 void add_group_command(CLI::App& app, Action& action);
-void add_sweep_command(CLI::App& app, Action& action);
+void add_optimise_command(CLI::App& app, Action& action);
 
 /// progress on stderr when it is a terminal: "label  45%  t=135/300 s  ETA 0:40"
 class Progress {

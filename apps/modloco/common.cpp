@@ -22,7 +22,10 @@ void ScenarioFlags::add_to(CLI::App* app) {
 }
 
 Scenario ScenarioFlags::build(const std::function<void(Scenario&)>& overrides) const {
-  Scenario s;
+  return build_from(Scenario{}, overrides);
+}
+
+Scenario ScenarioFlags::build_from(Scenario s, const std::function<void(Scenario&)>& overrides) const {
   if (!config_file.empty()) apply_toml_file(s, config_file);
   for (const auto& kv : sets) {
     const auto eq = kv.find('=');

@@ -1,0 +1,226 @@
+// modloco optimise / modloco evaluate: learn a gait for an assembled group (seed ch. 4), and re-score a saved one.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "modloco/config.hpp"
+#include "modloco/files.hpp"
+#include "modloco/group.hpp"
+#include "modloco/locomotion.hpp"
+#include "modloco/optim/algorithms.hpp"
+#include "modloco/optim/driver.hpp"
+#include "modloco/version.hpp"
+#include "modloco/world_file.hpp"
+
+namespace modloco::cli {
+
+namespace {
+
+// the group in a file: a stood group as `modloco group` writes it, or the largest group of any world file
+WorldState load_group(const std::string& path, const Scenario& s) {
+  const WorldState w = load_world_file(path);
+  const auto gs = world_groups(w);
+  if (gs.empty()) throw ConfigError(path, 0, "modules", "the file holds no module");
+  const WorldState g = stand_group(s.module, sub_world(w, gs.front()));
+  if (!is_tree(g)) throw ConfigError(path, 0, "docks", "the group is not a tree (seed ch. 4 wires trees)");
+  return g;
+}
+
+// the encoding an algorithm works on by default (seed: GA on Eq 3.5 couplings, GA-phase on phase differences,
+// random search and annealing on harmonic oscillators)
+Encoding default_encoding(const std::string& algo) {
+  if (algo == "ga") return Encoding::network;
+  if (algo == "ga-phase") return Encoding::phase;
+  return Encoding::harmonic;
+}
+
+// simulated seconds one evaluation costs when nothing is cut short (the half-step re-run is extra)
+double nominal_cost(const Scenario& s, Encoding e) {
+  const LocomotionParams& L = s.locomotion;
+  const double pretest = e == Encoding::harmonic ? 0 : L.pretest_cycles / L.frequency;
+  return pretest + L.settle + L.transition + L.eval_time;
+}
+
+optim::Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e, const std::string& name) {
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  optim::Problem p;
+  p.name = name;
+  const std::size_t n = genome_size(w, e);
+  p.lower.assign(n, 0.0);
+  p.upper.assign(n, 1.0);
+  const auto b = genome_blocks(w, e);
+  for (std::size_t m = 0; m + 1 < b.size(); ++m) {
+    std::vector<std::size_t> block;
+    for (std::size_t k = b[m]; k < b[m + 1]; ++k) block.push_back(k);
+    p.blocks.push_back(block);
+  }
+  p.sim_seconds = nominal_cost(s, e);
+  p.fitness = [s, group, e](const optim::Genes& genes) {
+    const Evaluation ev = evaluate_genes(s, group, e, genes);
+    optim::Evaluation r;
+    r.fitness = ev.fitness;
+    r.info = ev.rejected ? ev.reason : "";
+    r.sim_seconds = ev.sim_seconds;
+    return r;
+  };
+  return p;
+}
+
+struct OptimiseOptions {
+  ScenarioFlags flags;
+  std::string group, algo = "sa", encoding, budget = "600s", out;
+  std::uint64_t seed = 1;
+  unsigned jobs = 1;
+  bool resume = false, allow_artifacts = false;
+  std::vector<std::string> options;
+};
+
+int run_optimise(const OptimiseOptions& o) {
+  const Scenario s = o.flags.build([&](Scenario& sc) {
+    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
+  });
+  optim::Settings settings;
+  settings.algo = o.algo == "ga-phase" ? "ga-phase" : o.algo;
+  settings.seed = o.seed;
+  try {
+    settings.budget_seconds = optim::parse_budget(o.budget);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("--budget", 0, o.budget, e.what());
+  }
+  for (const auto& kv : o.options) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) throw ConfigError("--option", 0, kv, "expected key=value");
+    settings.options[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  Encoding e = default_encoding(o.algo);
+  if (!o.encoding.empty()) {
+    try {
+      e = parse_encoding(o.encoding);
+    } catch (const std::invalid_argument& err) {
+      throw ConfigError("--encoding", 0, o.encoding, err.what());
+    }
+  }
+  const WorldState group = load_group(o.group, s);
+  nlohmann::json meta = {{"group", o.group},
+                         {"group_modules", group.modules.size()},
+                         {"encoding", to_string(e)},
+                         {"config", dump_toml(s)},
+                         {"config_hash", config_hash(s)},
+                         {"version", version()}};
+  settings.meta_json = meta.dump();
+  const optim::Problem problem =
+      gait_problem(s, group, e, std::string("gait/") + to_string(e) + "/" + std::to_string(group.modules.size()));
+  prepare_output_dir(o.out);
+  std::unique_ptr<optim::BatchEvaluator> evaluator;
+  try {
+    evaluator = optim::make_local_evaluator(problem, o.jobs);
+  } catch (const std::invalid_argument& err) {
+    throw ConfigError("--jobs", 0, std::to_string(o.jobs), err.what());
+  }
+  Progress progress("optimise");
+  optim::RunResult r;
+  try {
+    r = optim::run_optimisation(problem, *evaluator, settings, o.out, o.resume, [&](const optim::Progress& p) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "%s  best %.3f m  %llu evals", optim::format_duration(p.sim_seconds).c_str(),
+                    p.best_fitness, static_cast<unsigned long long>(p.evaluations));
+      progress.update(p.fraction, buf);
+    });
+  } catch (const std::invalid_argument& err) {
+    throw ConfigError("optimise", 0, o.algo, err.what());
+  }
+  progress.done();
+  std::printf("%s on %zu modules (%s encoding, %zu genes): best %.4f m after %llu evaluations, %s simulated%s%s\n",
+              o.algo.c_str(), group.modules.size(), to_string(e), problem.dimension(), r.best.fitness,
+              static_cast<unsigned long long>(r.evaluations), optim::format_duration(r.sim_seconds).c_str(),
+              r.status == optim::RunStatus::interrupted ? " [interrupted: --resume continues]" : "",
+              r.resumed ? " (resumed)" : "");
+  std::printf("wrote %s/best.json, log.csv, progress.png\n", o.out.c_str());
+  return r.status == optim::RunStatus::interrupted ? kExitFailed : kExitOk;
+}
+
+struct EvaluateOptions {
+  ScenarioFlags flags;
+  std::string group, params;
+  bool allow_artifacts = false;
+};
+
+int run_evaluate(const EvaluateOptions& o) {
+  nlohmann::json best;
+  try {
+    best = nlohmann::json::parse(read_file(o.params));
+  } catch (const std::exception& e) {
+    throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
+  }
+  const auto meta = best.value("meta", nlohmann::json::object());
+  // the scenario the gait was learned in, then the command line's own flags on top
+  Scenario learned;
+  if (meta.contains("config") && meta["config"].is_string())
+    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
+  const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
+    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
+  });
+  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
+  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
+  const WorldState group = load_group(group_path, s);
+  const Encoding e = parse_encoding(meta.value("encoding", std::string("harmonic")));
+  if (!best.contains("genes") || !best["genes"].is_array()) throw ConfigError(o.params, 0, "genes", "missing");
+  std::vector<double> genes;
+  for (const auto& g : best["genes"]) {
+    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
+    genes.push_back(g.get<double>());
+  }
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  if (genes.size() != genome_size(w, e))
+    throw ConfigError(o.params, 0, "genes",
+                      std::to_string(genes.size()) + " genes; the group needs " + std::to_string(genome_size(w, e)));
+  const Evaluation ev = evaluate_genes(s, group, e, genes);
+  const LocomotionParams& L = s.locomotion;
+  std::printf("distance %.6f\n", ev.distance);
+  std::printf("fitness %.6f\n", ev.fitness);
+  std::printf("check rise %.4f m (max %.4f)\n", ev.max_rise, L.max_rise);
+  std::printf("check vertical_speed %.4f m/s (max %.4f)\n", ev.max_vertical_speed, L.max_vertical_speed);
+  std::printf("check airborne %.4f s (max %.4f)\n", ev.max_airborne, L.max_airborne);
+  std::printf("check penetration %.5f m (max %.5f)\n", ev.max_depth, L.max_depth);
+  std::printf("check joint_excess %.4f rad (max %.4f)\n", ev.max_joint_excess, L.max_joint_excess);
+  std::printf("check dock_shift %.5f m (max %.5f)\n", ev.max_dock_gap, L.max_dock_gap);
+  std::printf("check solver_messages %d (max 0)\n", ev.solver_messages);
+  if (ev.half_step_distance >= 0)
+    std::printf("check half_step %.6f m (tolerance %.2f)\n", ev.half_step_distance, L.half_step_tolerance);
+  else
+    std::printf("check half_step not run (distance below %.3f m or rejected before)\n", L.half_step_min);
+  std::printf("%s%s\n", ev.rejected ? "REJECTED: " : "accepted", ev.rejected ? ev.reason.c_str() : "");
+  return ev.rejected ? kExitFailed : kExitOk;
+}
+
+}  // namespace
+
+void add_optimise_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<OptimiseOptions>();
+  auto* cmd = app.add_subcommand("optimise", "learn a gait for an assembled group (seed ch. 4)");
+  o->flags.add_to(cmd);
+  cmd->add_option("--group", o->group, "group file (modloco group) or any world file: its largest group")->required();
+  std::string names;
+  for (const auto& a : optim::algorithms()) names += (names.empty() ? "" : ", ") + a.name;
+  cmd->add_option("--algo", o->algo, "algorithm: " + names)->capture_default_str();
+  cmd->add_option("--encoding", o->encoding, "network, phase or harmonic (default: the algorithm's, docs)");
+  cmd->add_option("--budget", o->budget, "simulated time to spend: 600s, 90m, 5h")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "seed of every random stream")->capture_default_str();
+  cmd->add_option("--jobs", o->jobs, "worker processes evaluating in parallel")->capture_default_str();
+  cmd->add_option("--option", o->options, "algorithm option key=value (repeatable; docs/optimisers.md)");
+  cmd->add_option("--out", o->out, "output folder")->required();
+  cmd->add_flag("--resume", o->resume, "continue from the folder's checkpoint");
+  cmd->add_flag("--allow-artifacts", o->allow_artifacts, "score as the seed did: no honesty checks");
+  cmd->callback([&action, o] { action = [o] { return run_optimise(*o); }; });
+
+  auto e = std::make_shared<EvaluateOptions>();
+  auto* ev = app.add_subcommand("evaluate", "re-score a saved gait and print every honesty check");
+  e->flags.add_to(ev);
+  ev->add_option("--params", e->params, "best.json from modloco optimise")->required();
+  ev->add_option("--group", e->group, "group file (default: the one best.json names)");
+  ev->add_flag("--allow-artifacts", e->allow_artifacts, "score as the seed did: no honesty checks");
+  ev->callback([&action, e] { action = [e] { return run_evaluate(*e); }; });
+}
+
+}  // namespace modloco::cli

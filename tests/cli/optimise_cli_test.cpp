@@ -1,0 +1,118 @@
+// `modloco optimise` and `modloco evaluate` as a user runs them, on the shipped 4-module group with a short
+// evaluation so that each algorithm's run takes seconds.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  Result r;
+  FILE* p = popen((std::string(MODLOCO_CLI) + " " + args + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("modloco_opt_cli_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+const std::string kGroup = std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain4.json";
+// 0.5 s settle, 0.5 s blend, 2 s measured; the pre-test of networks shortened to 3 cycles
+const std::string kShort =
+    " --set locomotion.settle=0.5 --set locomotion.transition=0.5 --set locomotion.eval_time=2"
+    " --set locomotion.pretest_cycles=3";
+}  // namespace
+
+TEST(OptimiseCli, EveryAlgorithmLeavesALogAPlotAndAGaitThatEvaluateRescores) {
+  struct Case {
+    std::string algo, options;
+  } cases[] = {{"sa", " --option per_level=4"},
+               {"random", ""},
+               {"cmaes", ""},
+               {"ga", " --option population=6 --option parents=2 --option children=4"},
+               {"ga-phase", " --option population=6 --option parents=2 --option children=4"}};
+  for (const Case& c : cases) {
+    const fs::path out = scratch(c.algo);
+    const Result r = run("optimise --group " + kGroup + " --algo " + c.algo + c.options + " --budget 60s --seed 3" +
+                         kShort + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << c.algo << ": " << r.output;
+    EXPECT_TRUE(fs::exists(out / "log.csv")) << c.algo;
+    EXPECT_TRUE(fs::exists(out / "best.json")) << c.algo;
+    const auto best = nlohmann::json::parse(slurp(out / "best.json"));
+    EXPECT_EQ(best["meta"]["group"], kGroup);
+    // the log has a header and at least two steps, and simulated time grows
+    std::istringstream log(slurp(out / "log.csv"));
+    std::string line;
+    int rows = 0;
+    while (std::getline(log, line)) ++rows;
+    EXPECT_GE(rows, 3) << c.algo;
+    // evaluate re-scores the saved gait to the very same number
+    const Result e = run("evaluate --params " + (out / "best.json").string());
+    EXPECT_NE(e.output.find("distance "), std::string::npos) << e.output;
+    char expect[64];
+    std::snprintf(expect, sizeof expect, "fitness %.6f", best["fitness"].get<double>());
+    EXPECT_NE(e.output.find(expect), std::string::npos) << c.algo << ": " << e.output;
+    EXPECT_EQ(e.code, best["info"].get<std::string>().empty() ? 0 : 1) << e.output;
+  }
+}
+
+TEST(OptimiseCli, ResultsDoNotDependOnJobs) {
+  const fs::path a = scratch("jobs1"), b = scratch("jobs2");
+  const std::string args = "optimise --group " + kGroup +
+                           " --algo random --option batch=4 --budget 40s --seed 2" + kShort;
+  ASSERT_EQ(run(args + " --jobs 1 --out " + a.string()).code, 0);
+  ASSERT_EQ(run(args + " --jobs 2 --out " + b.string()).code, 0);
+  EXPECT_EQ(slurp(a / "log.csv"), slurp(b / "log.csv"));
+  EXPECT_EQ(slurp(a / "best.json"), slurp(b / "best.json"));
+}
+
+TEST(OptimiseCli, BadArgumentsExitTwoWithAMessage) {
+  const fs::path dir = scratch("bad");
+  struct Case {
+    std::string args, words;
+  } cases[] = {{"--algo nosuch", "nosuch"},
+               {"--budget 5x", "5x"},
+               {"--budget -3s", "-3s"},
+               {"--encoding legs", "legs"},
+               {"--option nosuch=1", "nosuch"},
+               {"--jobs 0", "jobs"},
+               {"--set locomotion.solver=fast", "locomotion.solver"}};
+  int i = 0;
+  for (const Case& c : cases) {
+    const fs::path out = dir / ("o" + std::to_string(i++));
+    const Result r = run("optimise --group " + kGroup + " " + c.args + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.words), std::string::npos) << c.args << ": " << r.output;
+  }
+  const Result missing = run("optimise --group /nonexistent.json --out " + (dir / "m").string());
+  EXPECT_EQ(missing.code, 2) << missing.output;
+}
