@@ -1,54 +1,20 @@
 // `modloco assemble` as a user runs it: files written, byte-identical reruns, continuing from a world file, and
 // bad input refused with exit code 2, a message naming the problem and no output folder.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
+
+#include "cli/cli_run.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result run(const std::string& args) {
-  Result r;
-  const std::string cmd = std::string(MODLOCO_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("modloco_cli_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d.parent_path());
-  return d;
-}
-
-void write(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p, std::ios::binary) << text;
-}
+using modloco::test::slurp;
+using Result = modloco::test::CliResult;
+Result run(const std::string& args) { return modloco::test::run_cli(args); }
+fs::path scratch(const std::string& name) { return modloco::test::scratch("modloco_cli_test", name); }
+void write(const fs::path& p, const std::string& text) { modloco::test::write_text(p, text); }
 
 const std::string kScene = "assemble --modules 6 --seed 5 --set world.arena_radius=0.2 --no-plot";
 const std::string kSmall = kScene + " --time 3";
