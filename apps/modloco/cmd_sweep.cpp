@@ -136,9 +136,10 @@ int run(const SweepFlags& o) {
   if (!r.gnuplot_ok)
     std::cerr << "modloco: sweep: note: gnuplot failed; the .gp and .dat files are in " << o.out << "\n";
   if (r.interrupted) {
-    std::cerr << "modloco: sweep: interrupted; lost in flight:";
-    for (const auto& l : r.lost) std::cerr << " " << l.id;
-    std::cerr << "\nmodloco: sweep: rerun the same command to resume (" << recorded << " of " << d.runs()
+    std::cerr << "modloco: sweep: interrupted" << (r.lost.empty() ? "" : "; lost in flight:") << "\n";
+    for (const auto& l : r.lost)
+      std::cerr << "modloco: sweep:   " << describe_run(d, l.id) << ": " << l.output << "\n";
+    std::cerr << "modloco: sweep: rerun the same command to resume (" << recorded << " of " << d.runs()
               << " runs are safe in runs.jsonl)\n";
     if (distributed) mpi->abort(kExitFailed);
     return kExitFailed;

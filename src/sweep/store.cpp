@@ -74,7 +74,8 @@ SweepStore::SweepStore(const fs::path& dir, const SweepDesign& d) : dir_(dir), d
   if (!have_manifest) {
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string n = e.path().filename().string();
-      if (n != ".lock" && !is_stale_temporary(n))
+      // sweep.toml alone: a sweep killed while it made its folder
+      if (n != ".lock" && n != "sweep.toml" && !is_stale_temporary(n))
         throw SweepFolderError(dir.string() + ": not empty and holds no sweep (no sweep.json; found " + n +
                                "); choose a new or empty --out folder");
     }
