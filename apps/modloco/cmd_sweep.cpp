@@ -4,7 +4,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -36,7 +38,7 @@ unsigned cpu_count() {
 }
 
 std::string hms(double s) {
-  const long t = static_cast<long>(s + 0.5);
+  const long t = std::lround(std::max(0.0, s));
   char buf[32];
   std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
   return buf;

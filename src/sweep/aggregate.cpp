@@ -152,6 +152,7 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
   for (std::size_t st = 0; st < d.settings(); ++st) {
     const auto c = d.coordinates(st);
     std::vector<std::size_t> key;
+    key.reserve(fa.size());
     for (std::size_t a : fa) key.push_back(c[a]);
     figures[key].push_back(st);
   }

@@ -63,7 +63,7 @@ void write(const fs::path& p, const std::string& text) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("modloco_sweep_test_" + std::to_string(::getpid())) / name;
+  fs::path d = fs::temp_directory_path() / ("modloco_sweep_test_" + std::to_string(::getpid())) / name;
   fs::remove_all(d);
   fs::create_directories(d.parent_path());
   return d;
@@ -109,7 +109,7 @@ void expect_same_outputs(const fs::path& a, const fs::path& b) {
 // the uninterrupted single-process sweep of tiny.toml, made once per test process
 const fs::path& reference() {
   static const fs::path ref = [] {
-    const fs::path d = scratch("reference");
+    fs::path d = scratch("reference");
     const Result r = cli(sweep_args(kTiny, d, "--jobs 1"));
     EXPECT_EQ(r.code, 0) << r.output;
     return d;
@@ -123,6 +123,7 @@ pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   pid_t pid = -1;
@@ -290,28 +291,38 @@ TEST(SweepCli, SigkillAtRandomMomentsThenResumeGivesTheSameOutputs) {
   std::random_device rd;
   const unsigned seed = rd();
   std::mt19937 g(seed);
-  std::uniform_real_distribution<double> when(0.0, full);
   const fs::path d = scratch("killed");
+  const std::size_t runs = modloco::load_sweep(kTiny).runs();
   int kills = 0;
-  for (int round = 0; round < 4; ++round) {
-    const double delay = when(g);
+  std::string trace;
+  // each kill lands at a uniform moment of the work that is left; a sweep that ends before its kill (the
+  // machine got faster) is started afresh, so the final folder has been killed at least once
+  for (int round = 0; round < 12 && kills < 3; ++round) {
+    const std::size_t done = fs::exists(d / "runs.jsonl") ? lines_of(slurp(d / "runs.jsonl")).size() : 0;
+    if (done >= runs && kills > 0) break;
+    const double left = full * static_cast<double>(runs - std::min(done, runs)) / static_cast<double>(runs);
+    const double delay = std::uniform_real_distribution<double>(0.0, std::max(left, 0.05))(g);
     const pid_t pid = spawn({MODLOCO_CLI, "sweep", "--config", kTiny, "--out", d.string(), "--jobs", "2"},
                             d.parent_path() / "killed.log");
     ASSERT_GT(pid, 0);
     std::this_thread::sleep_for(std::chrono::duration<double>(delay));
     const int sent = ::kill(pid, SIGKILL);
     const int code = wait_code(pid);
-    if (sent == 0 && code == 128 + SIGKILL) ++kills;
-    SCOPED_TRACE("round " + std::to_string(round) + ": SIGKILL after " + std::to_string(delay) + " s (seed " +
-                 std::to_string(seed) + ")");
+    trace += " " + std::to_string(delay) + (code == 128 + SIGKILL ? "s:killed" : "s:finished");
+    if (sent == 0 && code == 128 + SIGKILL) {
+      ++kills;
+    } else if (kills == 0) {
+      fs::remove_all(d);
+    }
   }
+  SCOPED_TRACE("SIGKILL after" + trace + " (seed " + std::to_string(seed) + ")");
   // the workers die with their parent (PR_SET_PDEATHSIG); give them a moment
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const Result r = cli(sweep_args(kTiny, d, "--jobs 2"));
   ASSERT_EQ(r.code, 0) << r.output << "\n(kill seed " << seed << ")";
   EXPECT_GT(kills, 0) << "no kill landed while the sweep ran";
   expect_same_outputs(ref, d);
-  EXPECT_EQ(lines_of(slurp(d / "runs.jsonl")).size(), modloco::load_sweep(kTiny).runs());
+  EXPECT_EQ(lines_of(slurp(d / "runs.jsonl")).size(), runs);
 }
 
 TEST(SweepCli, ALostWorkerIsNamedAndTheRerunResumes) {

@@ -206,6 +206,7 @@ TEST(SweepAggregate, SameBytesWhateverTheOrderOfRecords) {
     recs.push_back(*rec);
   }
   std::vector<const SweepRecord*> ptrs;
+  ptrs.reserve(recs.size());
   for (const auto& r : recs) ptrs.push_back(&r);
   const std::string csv = sweep_aggregate_csv(d, ptrs);
   for (int round = 0; round < 5; ++round) {
