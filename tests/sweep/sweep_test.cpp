@@ -225,3 +225,23 @@ TEST(SweepAggregate, SameBytesWhateverTheOrderOfRecords) {
   const std::string part = sweep_aggregate_csv(d, ptrs);
   EXPECT_NE(part.find(",0,0,,,"), std::string::npos) << part;
 }
+
+TEST(SweepDesign, TheDockingPresetIsTheSeedsStudy) {
+  const SweepDesign d = load_sweep(std::string(MODLOCO_SOURCE_DIR) + "/data/sweeps/docking-fig2.toml");
+  EXPECT_EQ(d.command, "assemble");
+  EXPECT_EQ(d.settings(), 60u);
+  EXPECT_EQ(d.runs(), 3000u);
+  EXPECT_EQ(d.base.assembly.modules, 25);
+  EXPECT_DOUBLE_EQ(d.base.assembly.time, 300);
+  ASSERT_EQ(d.axes.size(), 3u);
+  EXPECT_EQ(d.axes[0].key, "dock.d_max_cm");
+  EXPECT_EQ(d.axes[0].values, (std::vector<std::string>{"0.24", "0.5"}));
+  EXPECT_EQ(d.axes[1].key, "dock.l_max_cm");
+  EXPECT_EQ(d.axes[1].values, (std::vector<std::string>{"0.2", "0.4", "0.6", "0.8", "1.0"}));
+  EXPECT_EQ(d.axes[2].key, "dock.delta_max_deg");
+  EXPECT_EQ(d.axes[2].values, (std::vector<std::string>{"2.0", "4.0", "6.0", "8.0", "15.0", "20.0"}));
+  // one figure per d_max (Figs 2.1, 2.2), delta_max along x, one curve per l_max
+  EXPECT_EQ(d.plot.x, "dock.delta_max_deg");
+  EXPECT_EQ(d.plot.curves, "dock.l_max_cm");
+  EXPECT_EQ(d.plot.figures, (std::vector<std::string>{"dock.d_max_cm"}));
+}
