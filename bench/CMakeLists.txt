@@ -4,3 +4,8 @@ add_executable(modloco_bench world_bench.cpp)
 target_link_libraries(modloco_bench PRIVATE modloco benchmark::benchmark PkgConfig::ODE)
 target_include_directories(modloco_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(modloco_bench PRIVATE dDOUBLE)
+
+# the fast model's validation against the reference (docs/performance.md); bench/validate_fast.sh drives it
+add_executable(modloco_validate_fast validate_fast.cpp)
+target_link_libraries(modloco_validate_fast PRIVATE modloco nlohmann_json::nlohmann_json)
+target_include_directories(modloco_validate_fast PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -1,11 +1,21 @@
-// Steps per second of modloco's World against a bare ODE loop stepping the identical scene, in the same run.
+// Time per step of modloco's World against a bare ODE loop stepping the identical scene, in the same run, for
+// the reference and the fast physics model (docs/performance.md).
 //
-// The bare loop takes a second World built the same way and steps its ODE world directly: collision with plain
-// contacts (same surface parameters), the same solver, nothing else — no controllers, wandering, docking tests,
-// explosion checks or bookkeeping. Its motors keep the last commands they were given. The ratio
-// modloco / bare is the price of everything modloco adds on top of the physics.
+// The bare loop takes a second World built the same way and steps its ODE world directly: collision with
+// plain contacts (same surface parameters), the same solver and step, nothing else — no controllers,
+// wandering, docking tests, explosion checks or bookkeeping. Its motors keep the last commands they were
+// given; in the fast model the wheels' driven contacts keep the surface speeds they had, and the bare loop
+// uses ODE's hash space for the modules and collides them with the arena space. The ratio modloco / bare is
+// the price of everything modloco adds on top of the physics.
+//
+// Scenes: chains of 4 and 8 legless modules holding a bent pose (as locomotion runs a group: exact solver),
+// and the assembly scene of 25 wandering modules (quickstep). The closing table gives, per scene and model,
+// CPU time per step, the real-time factor (simulated seconds per CPU second, at the world's own step) and,
+// for the assembly scene, the projected cost of one 25 x 300 s run of the docking study and runs per
+// core-hour.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -23,13 +33,23 @@ namespace {
 // the contact handling of the bare loop: ODE's usual near callback
 struct Bare {
   dWorldID world;
-  dSpaceID space;
+  dSpaceID space, env;
   dJointGroupID contacts = dJointGroupCreate(0);
   const Scenario* sc;
   std::vector<dContact> buf;
+  std::map<dGeomID, double>
+      surface;  // fast model: wheel geom -> surface speed, as it was when the loop began
 
-  Bare(World& w) : world(detail::WorldAccess::ode_world(w)), space(detail::WorldAccess::ode_space(w)), sc(&w.scenario()) {
+  explicit Bare(World& w)
+      : world(detail::WorldAccess::ode_world(w)),
+        space(detail::WorldAccess::ode_space(w)),
+        env(detail::WorldAccess::env_space(w)),
+        sc(&w.scenario()) {
     buf.resize(static_cast<std::size_t>(sc->world.max_contacts));
+    for (int i = 0; i < dSpaceGetNumGeoms(space); ++i) {
+      dGeomID g = dSpaceGetGeom(space, i);
+      if (dGeomGetClass(g) == dSphereClass) surface[g] = detail::WorldAccess::wheel_surface_speed(w, g);
+    }
   }
   ~Bare() { dJointGroupDestroy(contacts); }
 
@@ -38,44 +58,70 @@ struct Bare {
     dBodyID b1 = dGeomGetBody(o1), b2 = dGeomGetBody(o2);
     if (b1 && b2 && dAreConnectedExcluding(b1, b2, dJointTypeContact)) return;
     const int n = dCollide(o1, o2, static_cast<int>(self->buf.size()), &self->buf[0].geom, sizeof(dContact));
-    const bool wheel = dGeomGetClass(o1) == dCylinderClass || dGeomGetClass(o2) == dCylinderClass;
+    const int c1 = dGeomGetClass(o1), c2 = dGeomGetClass(o2);
+    const bool wheel =
+        c1 == dCylinderClass || c2 == dCylinderClass || c1 == dSphereClass || c2 == dSphereClass;
+    const bool driven = c1 == dSphereClass || c2 == dSphereClass;
     for (int i = 0; i < n; ++i) {
       dContact& c = self->buf[i];
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
       c.surface.mu = wheel ? self->sc->world.mu_wheel : self->sc->world.mu_body;
       c.surface.soft_erp = self->sc->world.contact_erp;
       c.surface.soft_cfm = self->sc->world.contact_cfm;
+      if (driven) {
+        dGeomID g = c1 == dSphereClass ? o1 : o2;
+        const double s = (g == o1 ? 1 : -1) * self->surface[g];
+        const dReal* R = dBodyGetRotation(dGeomGetBody(g));
+        const dReal heading[3] = {R[0], R[4], R[8]};  // the long part's x axis
+        dVector3 d1, d2;
+        dPlaneSpace(c.geom.normal, d1, d2);
+        c.surface.mode |= dContactMotion1 | dContactMotion2;
+        c.surface.motion1 = s * (heading[0] * d1[0] + heading[1] * d1[1] + heading[2] * d1[2]);
+        c.surface.motion2 = s * (heading[0] * d2[0] + heading[1] * d2[1] + heading[2] * d2[2]);
+      }
       dJointAttach(dJointCreateContact(self->world, self->contacts, &c), b1, b2);
     }
   }
 
   void step() {
     dSpaceCollide(space, this, &Bare::near);
-    if (sc->world.solver == "step") dWorldStep(world, sc->world.step);
-    else dWorldQuickStep(world, sc->world.step);
+    if (env)
+      dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(env), this, &Bare::near);
+    if (sc->world.solver == "step")
+      dWorldStep(world, sc->world.step);
+    else
+      dWorldQuickStep(world, sc->world.step);
     dJointGroupEmpty(contacts);
   }
 };
 
-// a chain of four modules without wheels, as a locomotion group: every joint holds a swinging target
-std::unique_ptr<World> chain4(const std::string& solver) {
+// a chain of n modules without wheels, as a locomotion group on the exact solver: every joint holds a bent
+// target
+std::unique_ptr<World> chain(int n, const std::string& model) {
   Scenario s;
-  s.world.solver = solver;
+  s.world.model = model;
+  s.world.solver = "step";
   auto w = std::make_unique<World>(s);
-  for (int i = 0; i < 4; ++i) w->add_module(0.07 * i, 0, 0, false, Mode::external);
-  for (int i = 0; i + 1 < 4; ++i) w->attach(i, Face::short_front, i + 1, Face::long_rear);
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < n; ++i) w->add_module(0.07 * i, 0, 0, false, Mode::external);
+  for (int i = 0; i + 1 < n; ++i) w->attach(i, Face::short_front, i + 1, Face::long_rear);
+  for (int i = 0; i < n; ++i) {
     w->set_passive(i, false);
     w->set_joint_target(i, 1, 0.4);
   }
   w->advance_to(0.5);
   return w;
 }
+std::unique_ptr<World> chain4(const std::string& model) {
+  return chain(4, model);
+}
+std::unique_ptr<World> chain8(const std::string& model) {
+  return chain(8, model);
+}
 
-// the assembly scene: 25 wandering modules in the 0.5 m arena, one simulated second in
-std::unique_ptr<World> wander25(const std::string& solver) {
+// the assembly scene: 25 wandering modules in the 0.5 m arena, one simulated second in (quickstep)
+std::unique_ptr<World> wander25(const std::string& model) {
   Scenario s;
-  s.world.solver = solver;
+  s.world.model = model;
   s.assembly.modules = 25;
   s.assembly.seed = 1;
   auto w = make_assembly_world(s);
@@ -85,56 +131,85 @@ std::unique_ptr<World> wander25(const std::string& solver) {
 
 using Factory = std::unique_ptr<World> (*)(const std::string&);
 
-void run_modloco(benchmark::State& state, Factory make, const std::string& solver) {
-  auto w = make(solver);
-  for (auto _ : state) w->step();
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["bodies"] = w->body_count();
+void counters(benchmark::State& state, World& w) {
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["bodies"] = w.body_count();
+  state.counters["step_ms"] = 1e3 * w.scenario().world.step;
 }
 
-void run_bare(benchmark::State& state, Factory make, const std::string& solver) {
-  auto w = make(solver);
+void run_modloco(benchmark::State& state, Factory make, const std::string& model) {
+  auto w = make(model);
+  for (auto _ : state) w->step();
+  counters(state, *w);
+}
+
+void run_bare(benchmark::State& state, Factory make, const std::string& model) {
+  auto w = make(model);
   Bare bare(*w);
   for (auto _ : state) bare.step();
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["bodies"] = w->body_count();
+  counters(state, *w);
 }
 
-// a fixed number of steps from the same start, so both loops meet the same scene
-constexpr int kChainSteps = 4000, kWanderSteps = 2000;
-BENCHMARK_CAPTURE(run_modloco, chain4_step, chain4, std::string("step"))->Iterations(kChainSteps)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(run_bare, chain4_step, chain4, std::string("step"))->Iterations(kChainSteps)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(run_modloco, wander25_quickstep, wander25, std::string("quickstep"))->Iterations(kWanderSteps)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(run_bare, wander25_quickstep, wander25, std::string("quickstep"))->Iterations(kWanderSteps)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(run_modloco, wander25_step, wander25, std::string("step"))->Iterations(kWanderSteps)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(run_bare, wander25_step, wander25, std::string("step"))->Iterations(kWanderSteps)->Unit(benchmark::kMicrosecond);
+// a fixed number of steps from the same start, so both loops meet the same scene; the fast assembly scene
+// covers the same simulated time as the reference one (2 s)
+constexpr int kChainSteps = 2000, kWanderSteps = 2000, kWanderFastSteps = 200;
+#define MODLOCO_PAIR(scene, model, steps)                                     \
+  BENCHMARK_CAPTURE(run_modloco, scene##_##model, scene, std::string(#model)) \
+      ->Iterations(steps)                                                     \
+      ->Unit(benchmark::kMicrosecond);                                        \
+  BENCHMARK_CAPTURE(run_bare, scene##_##model, scene, std::string(#model))    \
+      ->Iterations(steps)                                                     \
+      ->Unit(benchmark::kMicrosecond)
+MODLOCO_PAIR(chain4, reference, kChainSteps);
+MODLOCO_PAIR(chain4, fast, kChainSteps);
+MODLOCO_PAIR(chain8, reference, kChainSteps);
+MODLOCO_PAIR(chain8, fast, kChainSteps);
+MODLOCO_PAIR(wander25, reference, kWanderSteps);
+MODLOCO_PAIR(wander25, fast, kWanderFastSteps);
 
-// the console report, then one line per scene: modloco's time per step over the bare loop's
+// the console report, then one line per scene: CPU per step, real-time factor, modloco over the bare loop
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
+    // with --benchmark_repetitions the median of the repetitions, otherwise the single run
     for (const Run& r : runs) {
-      const std::string name = r.benchmark_name();
-      const double per_step = r.GetAdjustedCPUTime();  // CPU time: other work on the machine matters less
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (!median && r.run_type != Run::RT_Iteration) continue;
+      const std::string name = r.run_name.function_name + "/" + r.run_name.args;
       const auto slash = name.find('/');
       const std::string scene = name.substr(slash + 1, name.find('/', slash + 1) - slash - 1);
-      (name.rfind("run_bare", 0) == 0 ? bare_ : ours_)[scene] = per_step;
+      Row& row = rows_[scene];
+      const bool bare = name.rfind("run_bare", 0) == 0;
+      if (!median && (bare ? row.bare_median : row.ours_median)) continue;
+      (bare ? row.bare : row.ours) = r.GetAdjustedCPUTime();  // CPU time (us)
+      (bare ? row.bare_median : row.ours_median) = median;
+      if (r.counters.count("step_ms")) row.step_s = r.counters.at("step_ms") * 1e-3;
     }
     ConsoleReporter::ReportRuns(runs);
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\n%-22s %14s %14s %8s %14s\n", "scene", "modloco cpu us", "bare cpu us", "ratio", "x real time");
-    for (const auto& [scene, t] : ours_) {
-      if (!bare_.count(scene)) continue;
-      const double step_s = 0.001;  // both scenes use the default 1 ms step
-      std::printf("%-22s %14.2f %14.2f %8.3f %14.1f\n", scene.c_str(), t, bare_[scene], t / bare_[scene],
-                  step_s / (t * 1e-6));
+    std::printf("\n%-20s %7s %10s %10s %7s %10s %10s %12s %10s\n", "scene", "step ms", "cpu us", "bare us",
+                "ratio", "x realtime", "bare x rt", "cpu s / run", "runs/core-h");
+    for (const auto& [scene, r] : rows_) {
+      const double rt = r.step_s / (r.ours * 1e-6), bare_rt = r.step_s / (r.bare * 1e-6);
+      std::printf("%-20s %7.1f %10.1f %10.1f %7.3f %10.1f %10.1f", scene.c_str(), r.step_s * 1e3, r.ours,
+                  r.bare, r.ours / r.bare, rt, bare_rt);
+      if (scene.rfind("wander25", 0) == 0) {
+        const double run_s = 300 / rt;  // one run of the docking study: 25 modules x 300 s
+        std::printf(" %12.2f %10.0f", run_s, 3600 / run_s);
+      }
+      std::printf("\n");
     }
   }
 
  private:
-  std::map<std::string, double> ours_, bare_;
+  struct Row {
+    double ours = 0, bare = 0, step_s = 0.001;
+    bool ours_median = false, bare_median = false;
+  };
+  std::map<std::string, Row> rows_;
 };
 
 }  // namespace

@@ -46,6 +46,12 @@ struct WorldParams {
   double explode_spin = 2000;       ///< any body spinning faster than this flags the run exploded (rad/s)
   double canonical_interval = 1;    ///< every this many seconds the world settles its state bits so that a world
                                     ///< saved then continues bit for bit (s); 0: never (docs/world-format.md)
+  std::string model = "reference";  ///< "reference": the physics of docs/model.md; "fast": the cheaper model of
+                                    ///< docs/model.md "Fast model" (wheels as driven contacts, own broad phase,
+                                    ///< and with quickstep the fast_* step and iterations); docs/performance.md
+  double fast_step = 0.01;          ///< physics step of the fast model with quickstep (s); world.step otherwise
+  int fast_iterations = 10;         ///< quickstep iterations of the fast model
+  int fast_max_contacts = 4;        ///< contact points kept per colliding pair of geoms in the fast model
 };
 
 /// Brownian wandering of free modules (seed §2.2.3)

@@ -47,6 +47,14 @@ void register_physics_params(ParamRegistry& r) {
         "spin that flags a run exploded");
   r.add("world.canonical_interval", &S::world, &WorldParams::canonical_interval, 0, big, "s",
         "interval at which the state is settled so that a world saved then continues bit for bit; 0 never");
+  r.add("world.model", &S::world, &WorldParams::model, 0, 0, "",
+        "\"reference\" or \"fast\" (wheels as driven contacts, fast_* settings; docs/model.md)");
+  r.add("world.fast_step", &S::world, &WorldParams::fast_step, 1e-5, 0.05, "s",
+        "physics step of the fast model with quickstep");
+  r.add("world.fast_iterations", &S::world, &WorldParams::fast_iterations, 1, 1000, "",
+        "quickstep iterations of the fast model");
+  r.add("world.fast_max_contacts", &S::world, &WorldParams::fast_max_contacts, 1, 64, "",
+        "contact points per geom pair in the fast model");
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

@@ -95,12 +95,13 @@ struct GeomTag {
 };
 
 struct ModuleBodies {
-  std::array<dBodyID, kParts> body{};
+  std::array<dBodyID, kParts> body{};   // fast model: no wheel bodies (the wheel geoms ride on the long part)
   std::array<dGeomID, kParts> geom{};
   std::array<GeomTag, kParts> tag{};
   dJointID joint = nullptr;             // universal joint long <-> short, with the stops
   dJointID motor = nullptr;             // its two motors
-  std::array<dJointID, 2> wheel{};      // hinges long <-> wheel
+  std::array<dJointID, 2> wheel{};      // hinges long <-> wheel (reference model)
+  std::array<double, 2> wheel_cmd{0, 0};  // fast model: commanded wheel speeds (rad/s), driving the wheel contacts
   std::array<bool, kFaces> face_used{};
   ModuleState st;                       // controller state; body states are read from ODE on demand
 };
@@ -113,10 +114,33 @@ struct Candidate {
 
 }  // namespace
 
+// the scenario a world runs: the fast model with quickstep takes its own step and iteration count (docs/model.md)
+static Scenario effective_scenario(const Scenario& s) {
+  if (s.world.model != "reference" && s.world.model != "fast")
+    throw std::invalid_argument("world.model: '" + s.world.model + "' is not \"reference\" or \"fast\"");
+  Scenario e = s;
+  if (s.world.model == "fast") {
+    if (s.world.solver == "quickstep") {
+      e.world.step = s.world.fast_step;
+      e.world.iterations = s.world.fast_iterations;
+    }
+    e.world.max_contacts = s.world.fast_max_contacts;
+    if (e.wander.period < e.world.step || e.assembly.sample_interval < e.world.step)
+      throw std::invalid_argument("world.fast_step: longer than wander.period or assembly.sample_interval");
+  }
+  return e;
+}
+
 struct World::Impl {
   Scenario sc;
+  bool fast = false;         // world.model == "fast"
   dWorldID world = nullptr;
-  dSpaceID space = nullptr;
+  dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
+  dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
+  dGeomID ground = nullptr;
+  std::vector<dGeomID> wall;     // wall segments, in order of angle
+  std::vector<std::array<dReal, 6>> aabb;       // fast model: the box geoms' bounding boxes of this step
+  std::vector<std::array<dReal, 6>> wall_aabb;  // fast model: the wall segments' (they never move)
   dJointGroupID contacts = nullptr;
   GeomTag env_tag;
   std::vector<dGeomID> env_geoms;
@@ -138,10 +162,11 @@ struct World::Impl {
   std::map<dBodyID, Quat> given_q;
   std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
-  explicit Impl(const Scenario& s) : sc(s) {
+  explicit Impl(const Scenario& s) : sc(effective_scenario(s)), fast(sc.world.model == "fast") {
     ode_init_once();
     world = dWorldCreate();
     space = dHashSpaceCreate(nullptr);
+    if (fast) env_space = dSimpleSpaceCreate(nullptr);
     contacts = dJointGroupCreate(0);
     dWorldSetGravity(world, 0, 0, -sc.world.gravity);
     dWorldSetERP(world, sc.world.erp);
@@ -156,11 +181,13 @@ struct World::Impl {
   ~Impl() {
     dJointGroupDestroy(contacts);
     dSpaceDestroy(space);  // destroys the geoms it holds
+    if (env_space) dSpaceDestroy(env_space);
     dWorldDestroy(world);  // destroys bodies and joints
   }
 
   void build_arena() {
-    dGeomID ground = dCreatePlane(space, 0, 0, 1, 0);
+    dSpaceID arena = fast ? env_space : space;
+    ground = dCreatePlane(arena, 0, 0, 1, 0);
     dGeomSetData(ground, &env_tag);
     set_category(ground, kCatGround);
     env_geoms.push_back(ground);
@@ -169,7 +196,7 @@ struct World::Impl {
     const double len = 2 * (r + t) * std::tan(kPi / n) * 1.02;
     for (int i = 0; i < n; ++i) {
       const double a = 2 * kPi * i / n;
-      dGeomID g = dCreateBox(space, t, len, h);
+      dGeomID g = dCreateBox(arena, t, len, h);
       dGeomSetPosition(g, (r + t / 2) * std::cos(a), (r + t / 2) * std::sin(a), h / 2);
       dMatrix3 R;
       dRFromAxisAndAngle(R, 0, 0, 1, a);
@@ -177,6 +204,7 @@ struct World::Impl {
       dGeomSetData(g, &env_tag);
       set_category(g, kCatWall);
       env_geoms.push_back(g);
+      wall.push_back(g);
     }
   }
 
@@ -210,7 +238,7 @@ struct World::Impl {
     const ModuleParams& m = sc.module;
     mb->st.id = id;
     mb->st.legs = legs;
-    const int nparts = legs ? 4 : 2;
+    const int nparts = legs && !fast ? 4 : 2;
     for (int i = 0; i < nparts; ++i) {
       const Part p = static_cast<Part>(i);
       dBodyID b = dBodyCreate(world);
@@ -224,6 +252,7 @@ struct World::Impl {
         dMassSetCylinderTotal(&mass, m.wheel_mass, 3, m.wheel_radius, m.wheel_width);
         g = dCreateCylinder(space, m.wheel_radius, m.wheel_width);
       }
+      if (i == 0 && legs && fast) add_wheel_mass(mass);
       dBodySetMass(b, &mass);
       dGeomSetBody(g, b);
       set_category(g, i < 2 ? kCatBox : kCatWheel);
@@ -232,6 +261,22 @@ struct World::Impl {
       set_pose(b, canonical(p, legs));
       mb->body[i] = b;
       mb->geom[i] = g;
+    }
+    if (legs && fast) {
+      // the wheels as spheres fixed to the long part, touching the ground where the wheels would; their
+      // contacts carry the wheel speed (collide())
+      const Pose lp = canonical(Part::long_part, legs);
+      for (int w = 2; w < 4; ++w) {
+        const Part p = static_cast<Part>(w);
+        dGeomID g = dCreateSphere(space, m.wheel_radius);
+        dGeomSetBody(g, mb->body[0]);
+        const Vec3 off = canonical(p, legs).pos - lp.pos;
+        dGeomSetOffsetPosition(g, off[0], off[1], off[2]);
+        set_category(g, kCatWheel);
+        mb->tag[w] = {id, p};
+        dGeomSetData(g, &mb->tag[w]);
+        mb->geom[w] = g;
+      }
     }
     const double z = rest_height(legs);
     mb->joint = dJointCreateUniversal(world, nullptr);
@@ -246,7 +291,7 @@ struct World::Impl {
     for (int param : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(mb->joint, param, m.joint_limit);
     for (int param : {dParamBounce, dParamBounce2}) dJointSetUniversalParam(mb->joint, param, m.joint_stop_bounce);
     mb->motor = make_motor(world, mb->body[0], mb->body[1], {0, 0, 1}, {0, 1, 0});
-    if (legs) {
+    if (legs && !fast) {
       for (int w = 0; w < 2; ++w) {
         dJointID h = dJointCreateHinge(world, nullptr);
         dJointAttach(h, mb->body[0], mb->body[2 + w]);
@@ -259,6 +304,33 @@ struct World::Impl {
     }
     mods.push_back(std::move(mb));
     return *mods.back();
+  }
+
+  // fast model: the two wheels' mass joins the long part's (at their axle positions, for the inertia), the centre of
+  // mass kept at the part's origin as ODE requires: 0.6 mm ahead of where the wheels would put the part's (the
+  // whole module's: 0.4 mm)
+  void add_wheel_mass(dMass& mass) const {
+    const ModuleParams& m = sc.module;
+    const Pose lp = canonical(Part::long_part, true);
+    for (Part p : {Part::wheel_left, Part::wheel_right}) {
+      dMass wm;
+      dMassSetCylinderTotal(&wm, m.wheel_mass, 2, m.wheel_radius, m.wheel_width);
+      const Vec3 off = canonical(p, true).pos - lp.pos;
+      dMassTranslate(&wm, off[0], off[1], off[2]);
+      dMassAdd(&mass, &wm);
+    }
+    mass.c[0] = mass.c[1] = mass.c[2] = 0;
+  }
+
+  // fast model: the state a wheel body would have, fixed to the long part (not turning), for readers
+  BodyState wheel_state(const ModuleBodies& mb, Part p) const {
+    const BodyState l = body_state(mb.body[0]);
+    const Pose rel = relative(canonical(Part::long_part, true), canonical(p, true));
+    BodyState w;
+    w.pose = compose(l.pose, rel);
+    w.linvel = l.linvel + cross(l.angvel, rotate(l.pose.q, rel.pos));
+    w.angvel = l.angvel;
+    return w;
   }
 
   void place(ModuleBodies& mb, const Pose& place_pose) {
@@ -290,7 +362,9 @@ struct World::Impl {
     } else if (s.mode == Mode::external) {
       wheel = s.wheel_speed;
     }
-    if (s.legs) {
+    if (s.legs && fast) {
+      mb.wheel_cmd = wheel;
+    } else if (s.legs) {
       for (int w = 0; w < 2; ++w) {
         dJointSetHingeParam(mb.wheel[w], dParamVel, wheel[w]);
         dJointSetHingeParam(mb.wheel[w], dParamFMax, m.wheel_fmax);
@@ -306,6 +380,57 @@ struct World::Impl {
 
   static void near_callback(void* data, dGeomID o1, dGeomID o2) { static_cast<Impl*>(data)->collide(o1, o2); }
 
+  static bool overlap(const dReal* a, const dReal* b) {
+    return a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3] && a[4] <= b[5] && b[4] <= a[5];
+  }
+
+  // fast model's broad phase, in a fixed order: every geom whose bounding box reaches below z = 0 with the ground,
+  // every box near the wall with the few wall segments beside it, and the boxes of two modules whose bounding
+  // boxes overlap. The pairs it hands to collide() are those the hash space finds (ODE's bounding-box test),
+  // found more cheaply; a pair whose bounding boxes overlap may still have no contact, as there.
+  void collide_fast() {
+    const std::size_t nm = mods.size();
+    aabb.resize(2 * nm);
+    for (std::size_t i = 0; i < nm; ++i)
+      for (int k = 0; k < 2; ++k) dGeomGetAABB(mods[i]->geom[k], aabb[2 * i + k].data());
+    const int nw = static_cast<int>(wall.size());
+    if (wall_aabb.size() != wall.size()) {
+      wall_aabb.resize(wall.size());
+      for (int j = 0; j < nw; ++j) dGeomGetAABB(wall[j], wall_aabb[j].data());
+    }
+    const double radius = sc.world.arena_radius, seg = 2 * kPi / nw;
+    for (std::size_t i = 0; i < nm; ++i) {
+      const ModuleBodies& mb = *mods[i];
+      for (int k = 0; k < kParts; ++k) {
+        dGeomID g = mb.geom[k];
+        if (!g) continue;
+        std::array<dReal, 6> wheel_box{};
+        const dReal* b = k < 2 ? aabb[2 * i + k].data() : (dGeomGetAABB(g, wheel_box.data()), wheel_box.data());
+        if (b[4] <= 0) collide(g, ground);
+        if (k >= 2) continue;  // wheels touch only the ground
+        const double cx = (b[0] + b[1]) / 2, cy = (b[2] + b[3]) / 2;
+        const double half = std::hypot((b[1] - b[0]) / 2, (b[3] - b[2]) / 2);
+        if (std::hypot(cx, cy) + half < radius) continue;
+        const int reach = 1 + static_cast<int>(std::ceil(half / (radius * seg)));
+        if (2 * reach + 1 >= nw) {
+          for (int j = 0; j < nw; ++j)
+            if (overlap(b, wall_aabb[j].data())) collide(g, wall[j]);
+          continue;
+        }
+        const int centre = static_cast<int>(std::lround(std::atan2(cy, cx) / seg));
+        for (int d = -reach; d <= reach; ++d) {
+          const int j = ((centre + d) % nw + nw) % nw;
+          if (overlap(b, wall_aabb[j].data())) collide(g, wall[j]);
+        }
+      }
+    }
+    for (std::size_t i = 0; i < nm; ++i)
+      for (std::size_t j = i + 1; j < nm; ++j)
+        for (int a = 0; a < 2; ++a)
+          for (int c = 0; c < 2; ++c)
+            if (overlap(aabb[2 * i + a].data(), aabb[2 * j + c].data())) collide(mods[i]->geom[a], mods[j]->geom[c]);
+  }
+
   void collide(dGeomID o1, dGeomID o2) {
     const auto* t1 = static_cast<const GeomTag*>(dGeomGetData(o1));
     const auto* t2 = static_cast<const GeomTag*>(dGeomGetData(o2));
@@ -318,6 +443,18 @@ struct World::Impl {
     const bool wheel = t1->part >= Part::wheel_left || t2->part >= Part::wheel_left;
     const bool env = t1->module < 0 || t2->module < 0;
     if (env && !wheel) ++contact_stats.ground_box_pairs;
+    // fast model: a wheel's ground contact is a surface of the long part that runs backwards at the rim speed,
+    // along the module's heading in the contact plane: friction drives the module as the turning wheel would
+    const GeomTag* wt = t1->part >= Part::wheel_left ? t1 : t2;
+    const bool driven = fast && wheel;
+    Vec3 heading{0, 0, 0};
+    double rim = 0;
+    if (driven) {
+      const ModuleBodies& mb = *mods[wt->module];
+      heading = rotate(q4(dBodyGetQuaternion(mb.body[0])), {1, 0, 0});
+      rim = mb.wheel_cmd[wt->part == Part::wheel_left ? 0 : 1] * sc.module.wheel_radius;
+      if (wt != t1) rim = -rim;  // the surface speed is body 1's relative to body 2
+    }
     Vec3 mean{0, 0, 0};
     for (int i = 0; i < n; ++i) {
       dContact& c = contact_buf[i];
@@ -326,6 +463,15 @@ struct World::Impl {
       c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
       c.surface.soft_erp = sc.world.contact_erp;
       c.surface.soft_cfm = sc.world.contact_cfm;
+      if (driven) {
+        // in the friction directions ODE picks itself (dPlaneSpace, as for the reference's wheel contacts), so
+        // the friction pyramid lies as it does there
+        dVector3 d1, d2;
+        dPlaneSpace(c.geom.normal, d1, d2);
+        c.surface.mode |= dContactMotion1 | dContactMotion2;
+        c.surface.motion1 = rim * dot(heading, v3(d1));
+        c.surface.motion2 = rim * dot(heading, v3(d2));
+      }
       dJointID j = dJointCreateContact(world, contacts, &c);
       dJointAttach(j, b1, b2);
       mean = mean + v3(c.geom.pos);
@@ -492,7 +638,8 @@ struct World::Impl {
     given_q.clear();
     contact_stats = {};
     for (auto& mb : mods) control(*mb);
-    dSpaceCollide(space, this, &Impl::near_callback);
+    if (fast) collide_fast();
+    else dSpaceCollide(space, this, &Impl::near_callback);
     process_candidates();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
@@ -519,7 +666,7 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
   Impl& I = *impl_;
   for (const ModuleState& ms : st.modules) {
     ModuleBodies& mb = I.create_module(ms.legs);
-    const int n = ms.legs ? kParts : 2;
+    const int n = ms.legs && !I.fast ? kParts : 2;  // the fast model has no wheel bodies: their states are ignored
     for (int i = 0; i < n; ++i) {
       Impl::set_pose(mb.body[i], ms.bodies[i].pose);
       I.given_q[mb.body[i]] = ms.bodies[i].pose.q;
@@ -652,11 +799,14 @@ void World::set_wheel_speed(int m, int wheel, double speed) { impl_->mods.at(m)-
 
 double World::wheel_command(int m, int wheel) const {
   const ModuleBodies& mb = *impl_->mods.at(m);
-  return mb.st.legs ? dJointGetHingeParam(mb.wheel.at(wheel), dParamVel) : 0.0;
+  if (!mb.st.legs) return 0.0;
+  return impl_->fast ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
 }
 
 BodyState World::body(int m, Part p) const {
-  dBodyID b = impl_->mods.at(m)->body.at(static_cast<int>(p));
+  const ModuleBodies& mb = *impl_->mods.at(m);
+  dBodyID b = mb.body.at(static_cast<int>(p));
+  if (!b && mb.st.legs && impl_->fast) return impl_->wheel_state(mb, p);
   if (!b) throw std::out_of_range("module " + std::to_string(m) + " has no wheels");
   return impl_->body_state(b);
 }
@@ -745,6 +895,7 @@ WorldState World::state() const {
   for (const auto& mb : I.mods) {
     ModuleState ms = mb->st;
     for (int i = 0; i < kParts; ++i) {
+      if (!mb->body[i] && mb->st.legs && I.fast) ms.bodies[i] = I.wheel_state(*mb, static_cast<Part>(i));
       if (!mb->body[i]) continue;
       ms.bodies[i] = I.body_state(mb->body[i]);
       if (auto g = I.given_q.find(mb->body[i]); g != I.given_q.end()) ms.bodies[i].pose.q = g->second;
@@ -760,4 +911,11 @@ WorldState World::state() const {
 namespace modloco::detail {
 dWorldID WorldAccess::ode_world(World& w) { return w.impl_->world; }
 dSpaceID WorldAccess::ode_space(World& w) { return w.impl_->space; }
+dSpaceID WorldAccess::env_space(World& w) { return w.impl_->env_space; }
+double WorldAccess::wheel_surface_speed(World& w, dGeomID g) {
+  const auto* t = static_cast<const GeomTag*>(dGeomGetData(g));
+  if (!w.impl_->fast || t->module < 0 || t->part < Part::wheel_left) return 0;
+  const ModuleBodies& mb = *w.impl_->mods[t->module];
+  return mb.wheel_cmd[t->part == Part::wheel_left ? 0 : 1] * w.impl_->sc.module.wheel_radius;
+}
 }  // namespace modloco::detail
