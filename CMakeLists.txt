@@ -18,11 +18,33 @@ option(MODLOCO_BUILD_TESTS "Build the GoogleTest suite" ${_modloco_top})
 option(MODLOCO_BUILD_BENCH "Build the Google Benchmark programs" ${_modloco_top})
 option(MODLOCO_WARNINGS_AS_ERRORS "Treat warnings as errors" OFF)
 
+# hardening builds (docs/hardening.md). MODLOCO_SANITIZE: ASan + UBSan for everything built here (library,
+# command line, tests), any UB fatal. MODLOCO_FUZZ: the libFuzzer targets of fuzz/ (clang only), with the library
+# built for coverage under the same sanitizers; toml++ is then compiled from its headers so its parser is
+# instrumented too.
+option(MODLOCO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MODLOCO_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+if(MODLOCO_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "MODLOCO_FUZZ needs clang for libFuzzer: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+endif()
+if(MODLOCO_SANITIZE OR MODLOCO_FUZZ)
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=undefined,float-cast-overflow
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+  if(MODLOCO_FUZZ)
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
+
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 find_package(GSL REQUIRED)
 find_package(tomlplusplus REQUIRED)
+if(MODLOCO_FUZZ)
+  # header-only toml++: the same parser, built here with coverage and sanitizers
+  set_target_properties(tomlplusplus::tomlplusplus PROPERTIES INTERFACE_COMPILE_OPTIONS "-DTOML_HEADER_ONLY=1")
+endif()
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
@@ -120,4 +142,9 @@ if(MODLOCO_BUILD_TESTS)
 endif()
 if(MODLOCO_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+# fuzz targets: libFuzzer programs with MODLOCO_FUZZ, otherwise replay programs that the test suite runs over
+# data/fuzz/<target>/ (seed corpora and every input a fuzzer ever crashed on)
+if(MODLOCO_FUZZ OR MODLOCO_BUILD_TESTS)
+  add_subdirectory(fuzz)
 endif()

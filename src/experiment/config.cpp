@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include "experiment/param_registry.hpp"
+#include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/types.hpp"
@@ -83,7 +84,10 @@ void store(Scenario& s, const detail::ParamDesc& d, const detail::Value& v, cons
 }
 
 void apply_table(Scenario& s, const toml::table& t, const std::string& prefix, const std::string& file) {
-  for (const auto& [k, node] : t) {
+  for (const auto& entry : t) {
+    // named, not a structured binding: clang 14 cannot capture those in the lambdas below
+    const toml::key& k = entry.first;
+    const toml::node& node = entry.second;
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     const int line = static_cast<int>(node.source().begin.line);
     if (const auto* sub = node.as_table()) {
@@ -172,7 +176,61 @@ const std::vector<ParamInfo>& parameter_table() {
   return t;
 }
 
+void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::string& source) {
+  enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
+  int line = 1;
+  auto run = [&](std::size_t i, char q) {  // quotes in a row from i
+    std::size_t n = 0;
+    while (i + n < text.size() && text[i + n] == q) ++n;
+    return n;
+  };
+  const std::size_t bom = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;  // a UTF-8 byte order mark, as toml++ allows
+  for (std::size_t i = bom; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      if (in != In::ml_basic && in != In::ml_literal) in = In::code;  // a single-line string ends (or is broken)
+      continue;
+    }
+    switch (in) {
+      case In::code:
+        if (static_cast<unsigned char>(c) >= 0x80)
+          throw ConfigError(source, line, "", "non-ASCII character outside a string or a comment");
+        if (c == '#') in = In::comment;
+        else if (c == '"' || c == '\'') {
+          const bool multi = run(i, c) >= 3;
+          in = c == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
+          if (multi) i += 2;
+        }
+        break;
+      case In::basic:
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        else if (c == '"') in = In::code;
+        break;
+      case In::literal:
+        if (c == '\'') in = In::code;
+        break;
+      case In::ml_basic:
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        else if (c == '"' && run(i, '"') >= 3) {
+          i += run(i, '"') - 1;  // up to two quotes before the closing three belong to the string
+          in = In::code;
+        }
+        break;
+      case In::ml_literal:
+        if (c == '\'' && run(i, '\'') >= 3) {
+          i += run(i, '\'') - 1;
+          in = In::code;
+        }
+        break;
+      case In::comment:
+        break;
+    }
+  }
+}
+
 void apply_toml(Scenario& s, std::string_view text, const std::string& source) {
+  detail::refuse_non_ascii_outside_strings(text, source);
   toml::table t;
   try {
     t = toml::parse(text, source);
@@ -235,10 +293,16 @@ void validate(const Scenario& s) {
   for (const auto& [key, solver] : {std::pair{"world.solver", &s.world.solver}, {"locomotion.solver", &s.locomotion.solver}})
     if (*solver != "quickstep" && *solver != "step")
       throw ConfigError(src, 0, key, "'" + *solver + "' is not \"quickstep\" or \"step\"");
-  if (s.wander.period < s.world.step)
-    throw ConfigError(src, 0, "wander.period", "shorter than world.step (" + detail::format_double(s.world.step) + " s)");
-  if (s.assembly.sample_interval < s.world.step)
-    throw ConfigError(src, 0, "assembly.sample_interval", "shorter than world.step");
+  if (s.world.model != "reference" && s.world.model != "fast")
+    throw ConfigError(src, 0, "world.model", "'" + s.world.model + "' is not \"reference\" or \"fast\"");
+  // the fast model with quickstep steps at world.fast_step instead (physics/world.cpp effective_scenario)
+  const double step = s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
+  const char* step_key = step == s.world.step ? "world.step" : "world.fast_step";
+  if (s.wander.period < step)
+    throw ConfigError(src, 0, "wander.period",
+                      std::string("shorter than ") + step_key + " (" + detail::format_double(step) + " s)");
+  if (s.assembly.sample_interval < step)
+    throw ConfigError(src, 0, "assembly.sample_interval", std::string("shorter than ") + step_key);
   if (s.module.wheel_radius <= s.module.height / 2 && s.assembly.legs)
     throw ConfigError(src, 0, "module.wheel_radius",
                       "must exceed half the module height (" + detail::format_double(s.module.height / 2) +

@@ -20,6 +20,7 @@
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
 #include <sstream>
+#include <new>
 #include <stdexcept>
 
 #include "modloco/files.hpp"
@@ -144,6 +145,28 @@ Genes genes_from(const json& a) {
   Genes g;
   for (const auto& v : a) g.push_back(v.get<double>());
   return g;
+}
+
+// a checkpoint's numbers as the driver writes them: counts non-negative integers, seconds finite and >= 0,
+// fitnesses finite. Anything else is damage: cast as it stands it would be undefined (1e300 to an integer)
+// or resume into a budget that is never reached (a negative sim_seconds).
+[[noreturn]] void damaged(const std::string& source, const std::string& what) {
+  throw OutputDirError(source + ": damaged checkpoint: " + what);
+}
+std::uint64_t count_at(const json& j, const char* key, const std::string& source) {
+  const json& v = j.at(key);
+  if (!v.is_number_unsigned()) damaged(source, std::string(key) + " is not a non-negative integer");
+  return v.get<std::uint64_t>();
+}
+double finite_at(const json& j, const char* key, const std::string& source) {
+  const json& v = j.at(key);
+  if (!v.is_number() || !std::isfinite(v.get<double>())) damaged(source, std::string(key) + " is not a finite number");
+  return v.get<double>();
+}
+double seconds_at(const json& j, const char* key, const std::string& source) {
+  const double v = finite_at(j, key, source);
+  if (v < 0) damaged(source, std::string(key) + " is negative");
+  return v;
 }
 
 const char* status_name(RunStatus s, bool running) {
@@ -389,25 +412,29 @@ class Run {
           throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
                                       (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
                                       ", this run's is " + it.value().dump());
-      step_ = j.at("step").get<std::uint64_t>();
-      empty_steps_ = j.at("empty_steps").get<std::uint64_t>();
-      log_rows_ = j.at("log_rows").get<std::uint64_t>();
+      step_ = count_at(j, "step", source);
+      empty_steps_ = count_at(j, "empty_steps", source);
+      log_rows_ = count_at(j, "log_rows", source);
       detail::Best b;
       const json& jb = j.at("best");
       b.valid = true;
       b.genes = genes_from(jb.at("genes"));
-      b.eval = {jb.at("fitness").get<double>(), jb.at("info").get<std::string>(),
-                jb.at("sim_seconds").get<double>()};
-      b.at_evaluation = jb.at("at_evaluation").get<std::uint64_t>();
-      b.at_seconds = jb.at("at_seconds").get<double>();
-      ledger_->restore(j.at("evaluations").get<std::uint64_t>(), j.at("sim_seconds").get<double>(),
-                       std::move(b), j.at("unused_prefetch").get<std::uint64_t>());
+      b.eval = {finite_at(jb, "fitness", source), jb.at("info").get<std::string>(),
+                seconds_at(jb, "sim_seconds", source)};
+      b.at_evaluation = count_at(jb, "at_evaluation", source);
+      b.at_seconds = seconds_at(jb, "at_seconds", source);
+      ledger_->restore(count_at(j, "evaluations", source), seconds_at(j, "sim_seconds", source), std::move(b),
+                       count_at(j, "unused_prefetch", source));
       std::istringstream ss(j.at("pagmo").get<std::string>());
       boost::archive::text_iarchive ia(ss);
       pagmo::algorithm algo;
       ia >> algo;
       ia >> pop_;
       built_.algo = std::move(algo);
+    } catch (const std::length_error& e) {  // a damaged count in the archive: Boost sizes a vector by it
+      damaged(source, std::string("archive holds an impossible size (") + e.what() + ")");
+    } catch (const std::bad_alloc&) {
+      damaged(source, "archive holds an impossible size (out of memory)");
     } catch (const json::exception& e) {
       throw std::runtime_error(source + ": damaged checkpoint: " + e.what());
     } catch (const boost::archive::archive_exception& e) {
@@ -416,6 +443,27 @@ class Run {
     auto* udp = pop_.get_problem().extract<detail::PagmoProblem>();
     if (!udp) throw std::runtime_error(source + ": the checkpoint's population is not a modloco problem");
     udp->attach(ledger_);
+    check_population(source);
+  }
+
+  // the archive's population must be of this run's problem and algorithm: pagmo and the algorithms trust it
+  // (sizes index vectors), so a damaged one is refused here rather than read out of bounds later
+  void check_population(const std::string& source) const {
+    const auto bounds = pop_.get_problem().get_bounds();
+    if (pop_.get_problem().get_nf() != 1 || bounds.first != problem_.lower || bounds.second != problem_.upper)
+      damaged(source, "the population's problem has other bounds or objectives than this run's");
+    if (pop_.size() != built_.population)
+      damaged(source, "the population has " + std::to_string(pop_.size()) + " individuals, the algorithm " +
+                          std::to_string(built_.population));
+    for (std::size_t i = 0; i < pop_.size(); ++i) {
+      const auto& x = pop_.get_x()[i];
+      const auto& f = pop_.get_f()[i];
+      bool inside = x.size() == problem_.dimension();
+      for (std::size_t g = 0; inside && g < x.size(); ++g)
+        inside = x[g] >= problem_.lower[g] && x[g] <= problem_.upper[g];
+      if (!inside || f.size() != 1 || !std::isfinite(f[0]))
+        damaged(source, "individual " + std::to_string(i) + " of the population is outside the problem");
+    }
   }
 
   // a process killed while writing leaves its temporary file behind (write_file_atomic names them

@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/sweep.hpp"
@@ -188,6 +189,7 @@ std::uint64_t sweep_run_seed(std::uint64_t sweep_seed, std::uint64_t index) {
 }
 
 SweepDesign parse_sweep(const std::string& text, const std::string& source) {
+  detail::refuse_non_ascii_outside_strings(text, source);
   toml::table root;
   try {
     root = toml::parse(text, source);
