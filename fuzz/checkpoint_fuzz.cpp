@@ -3,7 +3,8 @@
 // std::invalid_argument or std::runtime_error (what run_optimisation documents); anything else, a crash or a
 // run that never ends is a bug.
 //
-// The problem is the command's gait problem for data/groups/chain4.json (same name, bounds, blocks and cost,
+// The problem is the command's gait problem for data/groups/chain4.json (kept as it was when the seeds were
+// made, in data/fuzz/checkpoint/group/: same name, bounds, blocks and cost,
 // so checkpoints written by `modloco optimise --group data/groups/chain4.json` resume here) with a cheap
 // stand-in fitness instead of the physics. The algorithm, seed and options are read from the checkpoint's
 // own identity when it has one, so one corpus covers every algorithm. gnuplot is kept off PATH: the figure
@@ -28,7 +29,7 @@ struct GroupSetup {
   Scenario s;
   WorldState group;
   GroupSetup() {
-    const WorldState w = load_world_file(MODLOCO_SOURCE_DIR "/data/groups/chain4.json");
+    const WorldState w = load_world_file(MODLOCO_SOURCE_DIR "/data/fuzz/checkpoint/group/chain4.json");
     group = stand_group(s.module, sub_world(w, world_groups(w).front()));
     setenv("PATH", "/nonexistent-modloco-fuzz", 1);
   }
