@@ -1,4 +1,6 @@
 // modloco assemble: modules wander in the arena and dock; writes world.json and metrics.json.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <iostream>
@@ -50,6 +52,16 @@ int run(const AssembleOptions& o) {
       st = load_world_file(o.load);
     } catch (const WorldFileError& e) {
       std::cerr << "modloco: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    // a world's clock is its steps at the step that took them: continued at another step (another world.step,
+    // or the fast model's own) it would start from another time, or not run at all
+    const double step =
+        s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
+    if (std::abs(static_cast<double>(st.steps) * step - st.time) > 1e-9 * std::max(1.0, st.time)) {
+      std::cerr << "modloco: " << o.load << ": steps: " << st.steps << " steps of " << step << " s are not its time "
+                << st.time << " s: it was made with another time step or physics model (world.step, "
+                   "world.fast_step, world.model); continue it with the settings that made it\n";
       return kExitBadInput;
     }
     const std::string hash = world_config_hash(read_file(o.load));

@@ -2,7 +2,9 @@
 // round-trip formatting), and every field checked on the way in.
 #include "modloco/world_file.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -38,6 +40,13 @@ class Reader {
   explicit Reader(std::string source) : src_(std::move(source)) {}
   [[noreturn]] void fail(const std::string& field, const std::string& why) const { throw WorldFileError(src_, field, why); }
 
+  // an object whose keys are all among `keys`: a misspelt or invented field is refused, not ignored
+  void only(const json& obj, const std::string& path, std::initializer_list<const char*> keys) const {
+    if (!obj.is_object()) fail(path, "expected an object");
+    for (auto it = obj.begin(); it != obj.end(); ++it)
+      if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; }))
+        fail(path.empty() ? it.key() : path + "." + it.key(), "unknown key (docs/world-format.md lists the fields)");
+  }
   const json& member(const json& obj, const std::string& path, const char* key) const {
     if (!obj.is_object()) fail(path, "expected an object");
     auto it = obj.find(key);
@@ -98,6 +107,7 @@ class Reader {
     return v;
   }
   BodyState body(const json& obj, const std::string& path) const {
+    only(obj, path, {"pos", "quat", "linvel", "angvel"});
     BodyState b;
     b.pose.pos = bounded(obj, path, "pos", kMaxPosition, "m");
     b.pose.q = unit_quat(obj, path, "quat");
@@ -171,6 +181,8 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     r.fail("", std::string("not valid JSON: ") + e.what());
   }
   if (!doc.is_object()) r.fail("", "expected a JSON object");
+  r.only(doc, "", {"format", "version", "modloco_version", "config_hash", "time", "steps", "ode_seed", "exploded",
+                   "explosion", "modules", "docks"});
   const json& fmt = r.member(doc, "", "format");
   if (!fmt.is_string() || fmt.get<std::string>() != "modloco-world") r.fail("format", "expected \"modloco-world\"");
   const auto ver = r.integer(doc, "", "version", 0, INT32_MAX);
@@ -183,13 +195,18 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
   st.steps = r.unsigned_int(r.member(doc, "", "steps"), "steps");
   st.ode_seed = r.unsigned_int(r.member(doc, "", "ode_seed"), "ode_seed");
   st.exploded = r.boolean(doc, "", "exploded");
-  if (auto it = doc.find("explosion"); it != doc.end() && it->is_string()) st.explosion = it->get<std::string>();
+  if (auto it = doc.find("explosion"); it != doc.end()) {
+    if (!it->is_string()) r.fail("explosion", std::string("expected a string, found ") + it->type_name());
+    st.explosion = it->get<std::string>();
+  }
   const json& mods = r.member(doc, "", "modules");
   if (!mods.is_array()) r.fail("modules", "expected an array");
   if (mods.size() > 100000) r.fail("modules", "more than 100000 modules");
   for (std::size_t i = 0; i < mods.size(); ++i) {
     const std::string p = "modules[" + std::to_string(i) + "]";
     const json& mj = mods[i];
+    r.only(mj, p, {"id", "legs", "mode", "mode_time", "passive", "target", "wheel_speed", "joint_angle", "bodies",
+                   "wander"});
     ModuleState m;
     m.id = static_cast<int>(r.integer(mj, p, "id", 0, INT32_MAX));
     if (m.id != static_cast<int>(i))
@@ -203,11 +220,13 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     m.wheel_speed = r.array<2>(mj, p, "wheel_speed");
     m.joint_angle = r.array<2>(mj, p, "joint_angle");
     const json& bodies = r.member(mj, p, "bodies");
+    r.only(bodies, p + ".bodies", {"long", "short", "wheel_left", "wheel_right"});
     for (int b = 0; b < (m.legs ? kParts : 2); ++b)
       m.bodies[b] = r.body(r.member(bodies, p + ".bodies", kPartNames[b]), p + ".bodies." + kPartNames[b]);
     if (!m.legs && (bodies.contains("wheel_left") || bodies.contains("wheel_right")))
       r.fail(p + ".bodies", "wheel bodies given for a module without legs");
     const json& w = r.member(mj, p, "wander");
+    r.only(w, p + ".wander", {"rng", "left", "right", "clock", "periods"});
     const json& rng = r.member(w, p + ".wander", "rng");
     if (!rng.is_array() || rng.size() != 4) r.fail(p + ".wander.rng", "expected 4 integers");
     for (int k = 0; k < 4; ++k) m.wander.rng[k] = r.unsigned_int(rng[k], p + ".wander.rng[" + std::to_string(k) + "]");
@@ -222,10 +241,12 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
   std::set<std::pair<int, int>> used;
   for (std::size_t i = 0; i < docks.size(); ++i) {
     const std::string p = "docks[" + std::to_string(i) + "]";
+    r.only(docks[i], p, {"a", "b", "time", "rel"});
     Dock d;
     for (int side = 0; side < 2; ++side) {
       const std::string sp = p + (side ? ".b" : ".a");
       const json& e = r.member(docks[i], p, side ? "b" : "a");
+      r.only(e, sp, {"module", "face"});
       FaceRef f;
       f.module = static_cast<int>(r.integer(e, sp, "module", 0, static_cast<std::int64_t>(st.modules.size()) - 1));
       f.face = r.face(e, sp);
@@ -240,6 +261,7 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     if (d.time < 0) r.fail(p + ".time", "negative");
     if (d.time > st.time) r.fail(p + ".time", "later than the world's time");
     const json& rel = r.member(docks[i], p, "rel");
+    r.only(rel, p + ".rel", {"pos", "quat"});
     d.rel.pos = r.bounded(rel, p + ".rel", "pos", 1.0, "m (docked parts are centimetres apart)");
     d.rel.q = r.unit_quat(rel, p + ".rel", "quat");
     st.docks.push_back(d);

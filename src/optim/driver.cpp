@@ -245,14 +245,14 @@ class Run {
     const std::filesystem::path ck = dir_ / "checkpoint";
     if (resume) {
       if (!std::filesystem::exists(ck))
-        throw std::runtime_error(ck.string() + ": no checkpoint to resume from");
+        throw OutputDirError(ck.string() + ": no checkpoint to resume from");
       load(read_file(ck), ck.string());
       rebuild_log();
       remove_stale_temporaries();
       r.resumed = true;
     } else {
       if (std::filesystem::exists(ck))
-        throw std::runtime_error(dir_.string() +
+        throw OutputDirError(dir_.string() +
                                  " already holds a checkpoint: resume it, or choose another folder");
       std::error_code ec;
       std::filesystem::remove(dir_ / "log.csv", ec);
@@ -401,9 +401,9 @@ class Run {
     try {
       j = json::parse(text);
       if (j.at("format") != "modloco optimisation checkpoint")
-        throw std::runtime_error(source + ": not a modloco optimisation checkpoint");
+        throw OutputDirError(source + ": not a modloco optimisation checkpoint");
       if (j.at("version") != kCheckpointVersion)
-        throw std::runtime_error(source + ": checkpoint version " + j.at("version").dump() +
+        throw OutputDirError(source + ": checkpoint version " + j.at("version").dump() +
                                  ", this build reads " + std::to_string(kCheckpointVersion));
       const json mine = identity();
       const json& theirs = j.at("identity");
@@ -436,12 +436,12 @@ class Run {
     } catch (const std::bad_alloc&) {
       damaged(source, "archive holds an impossible size (out of memory)");
     } catch (const json::exception& e) {
-      throw std::runtime_error(source + ": damaged checkpoint: " + e.what());
+      throw OutputDirError(source + ": damaged checkpoint: " + e.what());
     } catch (const boost::archive::archive_exception& e) {
-      throw std::runtime_error(source + ": damaged checkpoint state: " + e.what());
+      throw OutputDirError(source + ": damaged checkpoint state: " + e.what());
     }
     auto* udp = pop_.get_problem().extract<detail::PagmoProblem>();
-    if (!udp) throw std::runtime_error(source + ": the checkpoint's population is not a modloco problem");
+    if (!udp) throw OutputDirError(source + ": the checkpoint's population is not a modloco problem");
     udp->attach(ledger_);
     check_population(source);
   }
@@ -485,19 +485,19 @@ class Run {
     try {
       text = read_file(p);
     } catch (const std::exception&) {
-      throw std::runtime_error(p.string() +
+      throw OutputDirError(p.string() +
                                ": missing: cannot resume without the log the checkpoint continues");
     }
     std::size_t pos = 0;
     for (std::uint64_t line = 0; line < log_rows_ + 1; ++line) {
       const std::size_t nl = text.find('\n', pos);
       if (nl == std::string::npos)
-        throw std::runtime_error(p.string() + ": has " + std::to_string(line == 0 ? 0 : line - 1) +
+        throw OutputDirError(p.string() + ": has " + std::to_string(line == 0 ? 0 : line - 1) +
                                  " rows, the checkpoint expects " + std::to_string(log_rows_));
       pos = nl + 1;
     }
     if (text.compare(0, std::strlen(kLogHeader), kLogHeader) != 0)
-      throw std::runtime_error(p.string() + ": not a modloco optimisation log");
+      throw OutputDirError(p.string() + ": not a modloco optimisation log");
     if (pos != text.size()) write_file_atomic(p, text.substr(0, pos));
   }
 

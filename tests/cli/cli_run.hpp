@@ -1,14 +1,20 @@
 #pragma once
 // Running the modloco command line from a test: its exit code and output, and scratch folders for its files.
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
+
+extern char** environ;
 
 namespace modloco::test {
 
@@ -27,6 +33,51 @@ inline CliResult run_cli(const std::string& args) {
   const int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+struct CliSplitResult {
+  int code = -1;  // the exit code, or 128 + the signal that ended the process
+  std::string out, err;
+};
+
+inline std::string slurp(const std::filesystem::path& p);
+
+/// the same with stdout and stderr kept apart (through two files in `scratch_dir`)
+inline CliSplitResult run_cli_split(const std::string& args, const std::filesystem::path& scratch_dir) {
+  std::filesystem::create_directories(scratch_dir);
+  const auto out = scratch_dir / "stdout", err = scratch_dir / "stderr";
+  const int status = std::system((std::string(MODLOCO_CLI) + " " + args + " >" + out.string() + " 2>" +
+                                  err.string() + " </dev/null").c_str());
+  CliSplitResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  r.out = slurp(out);
+  r.err = slurp(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+/// start `argv` (argv[0] a path) in the background, stdout and stderr into `log`; -1 if it cannot start
+inline pid_t spawn_logged(const std::vector<std::string>& argv, const std::filesystem::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<char*> args;
+  args.reserve(argv.size() + 1);
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+/// wait for a spawned process: its exit code, or 128 + the signal that ended it
+inline int wait_exit_code(pid_t pid) {
+  int st = 0;
+  if (waitpid(pid, &st, 0) != pid) return -1;
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
 }
 
 inline std::string slurp(const std::filesystem::path& p) {
