@@ -3,7 +3,7 @@ find_package(benchmark REQUIRED)
 add_executable(modloco_bench world_bench.cpp)
 target_link_libraries(modloco_bench PRIVATE modloco benchmark::benchmark PkgConfig::ODE)
 target_include_directories(modloco_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_compile_definitions(modloco_bench PRIVATE dDOUBLE)
+target_compile_definitions(modloco_bench PRIVATE dDOUBLE MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # the fast model's validation against the reference (docs/performance.md); bench/validate_fast.sh drives it
 add_executable(modloco_validate_fast validate_fast.cpp)

@@ -9,7 +9,11 @@
 // the price of everything modloco adds on top of the physics.
 //
 // Scenes: chains of 4 and 8 legless modules holding a bent pose (as locomotion runs a group: exact solver),
-// and the assembly scene of 25 wandering modules (quickstep). The closing table gives, per scene and model,
+// built in code (chain4, chain8) and loaded from the shipped group files data/groups/chain4.json and, when
+// it exists, data/groups/chain8.json (group_chain4, group_chain8: stood on the ground as `modloco optimise`
+// stands them, in the locomotion scenario: exact solver, open ground, no docking), and the assembly scene of
+// 25 wandering modules (quickstep). A last benchmark, evaluate_chain4, times whole default evaluations of
+// random harmonic gaits of the shipped 4-chain (what one evaluation of `modloco optimise` costs). The closing table gives, per scene and model,
 // CPU time per step, the real-time factor (simulated seconds per CPU second, at the world's own step) and,
 // for the assembly scene, the projected cost of one 25 x 300 s run of the docking study and runs per
 // core-hour.
@@ -22,7 +26,12 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+
 #include "modloco/assembly.hpp"
+#include "modloco/locomotion.hpp"
+#include "modloco/optim/gait_problem.hpp"
+#include "modloco/rng.hpp"
 #include "modloco/world.hpp"
 #include "physics/world_access.hpp"
 
@@ -118,6 +127,36 @@ std::unique_ptr<World> chain8(const std::string& model) {
   return chain(8, model);
 }
 
+// a shipped group file, stood on the ground, in the scenario locomotion runs it in; every joint holds a
+// bent target
+std::string group_file(int n) {
+  return std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain" + std::to_string(n) + ".json";
+}
+Scenario locomotion_scenario(const std::string& model) {
+  Scenario s;
+  s.world.model = model;
+  s.world.solver = s.locomotion.solver;
+  s.world.arena_radius = s.locomotion.arena_radius;
+  s.dock.enabled = false;
+  return s;
+}
+std::unique_ptr<World> group_chain(int n, const std::string& model) {
+  const Scenario s = locomotion_scenario(model);
+  auto w = std::make_unique<World>(s, optim::load_gait_group(group_file(n), s));
+  for (int i = 0; i < w->module_count(); ++i) {
+    w->set_passive(i, false);
+    w->set_joint_target(i, 1, 0.4);
+  }
+  w->advance_to(0.5);
+  return w;
+}
+std::unique_ptr<World> group_chain4(const std::string& model) {
+  return group_chain(4, model);
+}
+std::unique_ptr<World> group_chain8(const std::string& model) {
+  return group_chain(8, model);
+}
+
 // the assembly scene: 25 wandering modules in the 0.5 m arena, one simulated second in (quickstep)
 std::unique_ptr<World> wander25(const std::string& model) {
   Scenario s;
@@ -165,8 +204,31 @@ MODLOCO_PAIR(chain4, reference, kChainSteps);
 MODLOCO_PAIR(chain4, fast, kChainSteps);
 MODLOCO_PAIR(chain8, reference, kChainSteps);
 MODLOCO_PAIR(chain8, fast, kChainSteps);
+MODLOCO_PAIR(group_chain4, reference, kChainSteps);
+MODLOCO_PAIR(group_chain4, fast, kChainSteps);
 MODLOCO_PAIR(wander25, reference, kWanderSteps);
 MODLOCO_PAIR(wander25, fast, kWanderFastSteps);
+
+// whole evaluations of `modloco optimise` on the shipped 4-chain with the default scenario: random harmonic
+// genomes (a fixed stream), one per iteration; counters: simulated seconds per evaluation and the share rejected
+void evaluate_chain4(benchmark::State& state) {
+  const Scenario s;
+  const WorldState group = optim::load_gait_group(group_file(4), s);
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  Rng rng(2026);
+  double sim = 0, rejected = 0;
+  for (auto _ : state) {
+    std::vector<double> genes(genome_size(w, Encoding::harmonic));
+    for (double& g : genes) g = rng.uniform();
+    const Evaluation ev = evaluate_genes(s, group, Encoding::harmonic, genes);
+    sim += ev.sim_seconds;
+    rejected += ev.rejected ? 1 : 0;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["sim_s_per_eval"] = sim / n;
+  state.counters["rejected_share"] = rejected / n;
+}
+BENCHMARK(evaluate_chain4)->Iterations(8)->Unit(benchmark::kMillisecond);
 
 // the console report, then one line per scene: CPU per step, real-time factor, modloco over the bare loop
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -176,6 +238,11 @@ class RatioReporter : public benchmark::ConsoleReporter {
     for (const Run& r : runs) {
       const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
       if (!median && r.run_type != Run::RT_Iteration) continue;
+      if (r.run_name.function_name == "evaluate_chain4") {
+        eval_ = r;
+        have_eval_ = true;
+        continue;
+      }
       const std::string name = r.run_name.function_name + "/" + r.run_name.args;
       const auto slash = name.find('/');
       const std::string scene = name.substr(slash + 1, name.find('/', slash + 1) - slash - 1);
@@ -202,9 +269,18 @@ class RatioReporter : public benchmark::ConsoleReporter {
       }
       std::printf("\n");
     }
+    if (have_eval_) {
+      const double ms = eval_.GetAdjustedCPUTime();  // CPU ms per evaluation
+      std::printf("\nevaluate_chain4: %.0f CPU ms per default evaluation (%.1f simulated s each, %.0f%% rejected): "
+                  "%.0f evaluations per core-hour\n",
+                  ms, eval_.counters.at("sim_s_per_eval").value, 100 * eval_.counters.at("rejected_share").value,
+                  3.6e6 / ms);
+    }
   }
 
  private:
+  Run eval_;
+  bool have_eval_ = false;
   struct Row {
     double ours = 0, bare = 0, step_s = 0.001;
     bool ours_median = false, bare_median = false;
@@ -215,6 +291,16 @@ class RatioReporter : public benchmark::ConsoleReporter {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // the 8-module group file is another engineer's; without it the 8-chain is the one built in code
+  if (std::filesystem::exists(group_file(8))) {
+    benchmark::RegisterBenchmark("run_modloco/group_chain8_reference", run_modloco, group_chain8,
+                                 std::string("reference"))
+        ->Iterations(kChainSteps)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark("run_bare/group_chain8_reference", run_bare, group_chain8, std::string("reference"))
+        ->Iterations(kChainSteps)
+        ->Unit(benchmark::kMicrosecond);
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   RatioReporter reporter;

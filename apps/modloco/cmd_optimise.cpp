@@ -1,6 +1,8 @@
 // modloco optimise / modloco evaluate: learn a gait for an assembled group (seed ch. 4), and re-score a saved one.
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -10,6 +12,8 @@
 #include "modloco/locomotion.hpp"
 #include "modloco/optim/algorithms.hpp"
 #include "modloco/optim/driver.hpp"
+#include "modloco/optim/gait_problem.hpp"
+#include "modloco/sweep.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
 
@@ -17,54 +21,10 @@ namespace modloco::cli {
 
 namespace {
 
-// the group in a file: a stood group as `modloco group` writes it, or the largest group of any world file
+// the group, the encoding and the problem come from the library (modloco/optim/gait_problem.hpp), so that MPI
+// ranks and sweeps build exactly the problem this command builds
 WorldState load_group(const std::string& path, const Scenario& s) {
-  const WorldState w = load_world_file(path);
-  const auto gs = world_groups(w);
-  if (gs.empty()) throw ConfigError(path, 0, "modules", "the file holds no module");
-  const WorldState g = stand_group(s.module, sub_world(w, gs.front()));
-  if (!is_tree(g)) throw ConfigError(path, 0, "docks", "the group is not a tree (seed ch. 4 wires trees)");
-  return g;
-}
-
-// the encoding an algorithm works on by default (seed: GA on Eq 3.5 couplings, GA-phase on phase differences,
-// random search and annealing on harmonic oscillators)
-Encoding default_encoding(const std::string& algo) {
-  if (algo == "ga") return Encoding::network;
-  if (algo == "ga-phase") return Encoding::phase;
-  return Encoding::harmonic;
-}
-
-// simulated seconds one evaluation costs when nothing is cut short (the half-step re-run is extra)
-double nominal_cost(const Scenario& s, Encoding e) {
-  const LocomotionParams& L = s.locomotion;
-  const double pretest = e == Encoding::harmonic ? 0 : L.pretest_cycles / L.frequency;
-  return pretest + L.settle + L.transition + L.eval_time;
-}
-
-optim::Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e, const std::string& name) {
-  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
-  optim::Problem p;
-  p.name = name;
-  const std::size_t n = genome_size(w, e);
-  p.lower.assign(n, 0.0);
-  p.upper.assign(n, 1.0);
-  const auto b = genome_blocks(w, e);
-  for (std::size_t m = 0; m + 1 < b.size(); ++m) {
-    std::vector<std::size_t> block;
-    for (std::size_t k = b[m]; k < b[m + 1]; ++k) block.push_back(k);
-    p.blocks.push_back(block);
-  }
-  p.sim_seconds = nominal_cost(s, e);
-  p.fitness = [s, group, e](const optim::Genes& genes) {
-    const Evaluation ev = evaluate_genes(s, group, e, genes);
-    optim::Evaluation r;
-    r.fitness = ev.fitness;
-    r.info = ev.rejected ? ev.reason : "";
-    r.sim_seconds = ev.sim_seconds;
-    return r;
-  };
-  return p;
+  return optim::load_gait_group(path, s);
 }
 
 struct OptimiseOptions {
@@ -77,6 +37,28 @@ struct OptimiseOptions {
 };
 
 int run_optimise(const OptimiseOptions& o) {
+  // under mpirun/srun: rank 0 runs the algorithm, the other ranks evaluate what it sends (docs/optimisers.md)
+  std::optional<MpiSession> mpi;
+  if (MpiSession::launched()) {
+    if (!MpiSession::available()) {
+      const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
+      if (size && std::atoi(size) > 1) {
+        const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+        if (!rank || std::atoi(rank) == 0)
+          std::cerr << "modloco: optimise: started by mpirun, but this modloco was built without MPI "
+                       "(install libopenmpi-dev and rebuild, or run without mpirun and use --jobs N)\n";
+        return kExitBadInput;
+      }
+    } else {
+      mpi.emplace();
+    }
+  }
+  const bool distributed = mpi && mpi->size() > 1;
+  if (distributed && mpi->rank() > 0) {
+    if (o.jobs == 0) return kExitBadInput;  // rank 0 says why
+    return optim::serve_evaluations(*mpi, optim::gait_problem_from_context, o.jobs);
+  }
+
   const Scenario s = o.flags.build([&](Scenario& sc) {
     if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
   });
@@ -93,7 +75,7 @@ int run_optimise(const OptimiseOptions& o) {
     if (eq == std::string::npos) throw ConfigError("--option", 0, kv, "expected key=value");
     settings.options[kv.substr(0, eq)] = kv.substr(eq + 1);
   }
-  Encoding e = default_encoding(o.algo);
+  Encoding e = optim::default_encoding(o.algo);
   if (!o.encoding.empty()) {
     try {
       e = parse_encoding(o.encoding);
@@ -101,12 +83,6 @@ int run_optimise(const OptimiseOptions& o) {
       throw ConfigError("--encoding", 0, o.encoding, err.what());
     }
   }
-  // the folder's state, checked before anything is made (a refused run leaves no folder behind)
-  const std::filesystem::path checkpoint = std::filesystem::path(o.out) / "checkpoint";
-  if (o.resume && !std::filesystem::exists(checkpoint))
-    throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
-  if (!o.resume && std::filesystem::exists(checkpoint))
-    throw OutputDirError(o.out + " already holds a checkpoint: resume it with --resume, or choose another folder");
   const WorldState group = load_group(o.group, s);
   nlohmann::json meta = {{"group", o.group},
                          {"group_modules", group.modules.size()},
@@ -115,12 +91,19 @@ int run_optimise(const OptimiseOptions& o) {
                          {"config_hash", config_hash(s)},
                          {"version", version()}};
   settings.meta_json = meta.dump();
-  const optim::Problem problem =
-      gait_problem(s, group, e, std::string("gait/") + to_string(e) + "/" + std::to_string(group.modules.size()));
+  const optim::Problem problem = optim::gait_problem(s, group, e);
   prepare_output_dir(o.out);
   std::unique_ptr<optim::BatchEvaluator> evaluator;
   try {
-    evaluator = optim::make_local_evaluator(problem, o.jobs);
+    if (distributed) {
+      if (o.jobs == 0) throw std::invalid_argument("optim: jobs must be at least 1, got 0");
+      evaluator = std::make_unique<optim::MpiEvaluator>(
+          problem, optim::gait_context(s, read_file(o.group), o.group, e), *mpi, o.jobs);
+      std::cerr << "modloco: optimise: evaluating on " << evaluator->concurrency() << " slots over "
+                << mpi->size() << " MPI ranks\n";
+    } else {
+      evaluator = optim::make_local_evaluator(problem, o.jobs);
+    }
   } catch (const std::invalid_argument& err) {
     throw ConfigError("--jobs", 0, std::to_string(o.jobs), err.what());
   }
@@ -135,6 +118,13 @@ int run_optimise(const OptimiseOptions& o) {
     });
   } catch (const std::invalid_argument& err) {
     throw ConfigError("optimise", 0, o.algo, err.what());
+  } catch (const optim::EvaluationLost& lost) {
+    progress.done();
+    std::cerr << "modloco: optimise: " << lost.what() << "\nmodloco: optimise: " << o.out
+              << "/checkpoint holds every step finished before that; rerun the same command with --resume to "
+                 "continue\n";
+    if (distributed && lost.interrupted()) mpi->abort(kExitFailed);  // workers may still be busy
+    return kExitFailed;
   }
   progress.done();
   std::printf("%s on %zu modules (%s encoding, %zu genes): best %.4f m after %llu evaluations, %s simulated%s%s\n",
@@ -153,56 +143,30 @@ struct EvaluateOptions {
 };
 
 int run_evaluate(const EvaluateOptions& o) {
-  std::string text;
-  try {
-    text = read_file(o.params);
-  } catch (const std::exception& e) {
-    throw ConfigError("--params", 0, "", e.what());  // read_file names the path and the problem
-  }
   nlohmann::json best;
   try {
-    best = nlohmann::json::parse(text);
+    best = nlohmann::json::parse(read_file(o.params));
   } catch (const std::exception& e) {
     throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
   }
-  if (!best.is_object()) throw ConfigError(o.params, 0, "", "not a best.json: expected a JSON object");
   const auto meta = best.value("meta", nlohmann::json::object());
-  if (!meta.is_object()) throw ConfigError(o.params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
-  // the genes' shape first: a file that is no best.json at all is named as such before anything else is read
-  if (!best.contains("genes")) throw ConfigError(o.params, 0, "genes", "missing");
-  if (!best["genes"].is_array())
-    throw ConfigError(o.params, 0, "genes", std::string("expected an array of numbers, found ") + best["genes"].type_name());
-  std::vector<double> genes;
-  for (const auto& g : best["genes"]) {
-    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
-    genes.push_back(g.get<double>());
-  }
-  // every gait problem's genes are normalised to [0, 1] (gait_problem); the decoder would clamp anything else
-  for (std::size_t i = 0; i < genes.size(); ++i)
-    if (!(genes[i] >= 0.0 && genes[i] <= 1.0))
-      throw ConfigError(o.params, 0, "genes[" + std::to_string(i) + "]",
-                        "value " + nlohmann::json(genes[i]).dump() + " outside [0, 1]");
   // the scenario the gait was learned in, then the command line's own flags on top
   Scenario learned;
-  if (meta.contains("config") && !meta["config"].is_string())
-    throw ConfigError(o.params, 0, "meta.config", "expected the scenario as TOML text");
   if (meta.contains("config") && meta["config"].is_string())
     apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
   const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
     if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
   });
-  for (const char* k : {"group", "encoding"})
-    if (meta.contains(k) && !meta[k].is_string())
-      throw ConfigError(o.params, 0, std::string("meta.") + k, std::string("expected a string, found ") + meta[k].type_name());
   const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
   if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
-  Encoding e = Encoding::harmonic;
-  try {
-    e = parse_encoding(meta.value("encoding", std::string("harmonic")));
-  } catch (const std::invalid_argument& err) {
-    throw ConfigError(o.params, 0, "meta.encoding", err.what());
-  }
   const WorldState group = load_group(group_path, s);
+  const Encoding e = parse_encoding(meta.value("encoding", std::string("harmonic")));
+  if (!best.contains("genes") || !best["genes"].is_array()) throw ConfigError(o.params, 0, "genes", "missing");
+  std::vector<double> genes;
+  for (const auto& g : best["genes"]) {
+    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
+    genes.push_back(g.get<double>());
+  }
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   if (genes.size() != genome_size(w, e))
     throw ConfigError(o.params, 0, "genes",
@@ -239,7 +203,8 @@ void add_optimise_command(CLI::App& app, Action& action) {
   cmd->add_option("--encoding", o->encoding, "network, phase or harmonic (default: the algorithm's, docs)");
   cmd->add_option("--budget", o->budget, "simulated time to spend: 600s, 90m, 5h")->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of every random stream")->capture_default_str();
-  cmd->add_option("--jobs", o->jobs, "worker processes evaluating in parallel")->capture_default_str();
+  cmd->add_option("--jobs", o->jobs, "worker processes evaluating in parallel (per MPI rank under mpirun)")
+      ->capture_default_str();
   cmd->add_option("--option", o->options, "algorithm option key=value (repeatable; docs/optimisers.md)");
   cmd->add_option("--out", o->out, "output folder")->required();
   cmd->add_flag("--resume", o->resume, "continue from the folder's checkpoint");

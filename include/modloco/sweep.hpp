@@ -39,10 +39,16 @@ struct SweepPlotSpec {
 struct SweepDesign {
   std::string source;           ///< the file it came from (messages, sweep.json)
   std::string text;             ///< its whole text, copied into the output folder
-  std::string command;          ///< "assemble" (the only one so far)
+  std::string command;          ///< "assemble", "optimise" or "gaits"
   std::uint64_t seed = 1;       ///< sweep seed; run i's seed is sweep_run_seed(seed, i)
   int repetitions = 1;          ///< runs per setting
   Scenario base;                ///< defaults, then [sweep].scenario, then [base]
+  /// the command's own parameters that are not scenario keys (optimise: optimise.algo, optimise.budget,
+  /// optimise.group, optimise.encoding, optimise.option.<name>), canonical text, from [base]
+  std::map<std::string, std::string> command_base;
+  /// files the runs need, by the name the sweep file gives (optimise.group values), with their text: they
+  /// travel inside each task, so workers read no file
+  std::map<std::string, std::string> files;
   std::vector<SweepAxis> axes;  ///< in the order of the file; the last varies fastest
   SweepPlotSpec plot;
   std::string fingerprint;  ///< 16 hex digits over everything that changes results (not the plot spec)
@@ -53,7 +59,8 @@ struct SweepDesign {
   std::vector<std::size_t> coordinates(std::size_t setting) const;
 };
 
-/// the key whose value is derived per run ("assembly.seed" for assemble); throws for an unknown command
+/// the key whose value is derived per run ("assembly.seed" for assemble, "gaits.seed" for gaits,
+/// "optimise.seed" for optimise: the optimiser's seed); throws std::invalid_argument for an unknown command
 std::string sweep_seed_key(const std::string& command);
 
 /// parse a sweep file's text; throws ConfigError naming file, line and key
@@ -72,6 +79,9 @@ struct SweepRun {
   int repetition = 0;
   std::uint64_t seed = 0;
   Scenario scenario;  ///< base + this setting's values + the run's seed, validated
+  /// the command's own parameters (SweepDesign::command_base + this setting's values, and the seed when it
+  /// is not a scenario key)
+  std::map<std::string, std::string> params;
 };
 
 /// run `index` (< runs()); throws std::out_of_range beyond
@@ -99,7 +109,8 @@ std::string encode_sweep_record(const SweepDesign& d, const SweepRun& r, const s
 std::optional<SweepRecord> decode_sweep_record(const SweepDesign& d, const std::string& line,
                                                std::string* why = nullptr);
 
-/// metrics aggregated per setting, in this order (docs/sweeps.md)
+/// metrics aggregated per setting, in this order (docs/sweeps.md); a metric a run lacks (JSON null, e.g. the
+/// mean transition time of a gaits run in which nothing converged) is left out of that setting's statistics
 const std::vector<std::string>& sweep_metric_names(const std::string& command);
 
 /// aggregate.csv from records sorted by run index (any other order gives the same bytes: it sorts them)

@@ -8,6 +8,7 @@
 
 #include "modloco/plot.hpp"
 #include "modloco/sweep.hpp"
+#include "sweep/commands.hpp"
 
 namespace modloco {
 
@@ -60,7 +61,8 @@ std::vector<SettingStats> per_setting(const SweepDesign& d, std::vector<const Sw
       ++out[st].exploded;
       continue;
     }
-    for (std::size_t m = 0; m < names.size(); ++m) values[st][m].push_back(r->values[m].second);
+    for (std::size_t m = 0; m < names.size(); ++m)
+      if (!std::isnan(r->values[m].second)) values[st][m].push_back(r->values[m].second);  // NaN: the run lacks it
   }
   for (std::size_t st = 0; st < d.settings(); ++st)
     for (const auto& v : values[st]) out[st].metrics.push_back(stat_of(v));
@@ -101,22 +103,26 @@ bool numeric(const std::string& t, double* v) {
 std::string sweep_aggregate_csv(const SweepDesign& d, std::vector<const SweepRecord*> records) {
   const auto stats = per_setting(d, std::move(records));
   const auto& names = sweep_metric_names(d.command);
+  const auto& spec = detail::sweep_command_spec(d.command);
   std::ostringstream o;
   o << "setting";
   for (const auto& a : d.axes) o << "," << a.key;
-  o << ",runs,exploded";
-  for (const auto& m : names) o << "," << m << "_mean," << m << "_sd";
+  o << ",runs";
+  if (!spec.flag.empty()) o << "," << spec.flag;
+  for (const auto& m : names) o << "," << m << "_mean," << m << "_sd" << (spec.counts ? "," + m + "_n" : "");
   o << "\n";
   for (std::size_t st = 0; st < d.settings(); ++st) {
     o << st;
     const auto c = d.coordinates(st);
     for (std::size_t a = 0; a < d.axes.size(); ++a) o << "," << d.axes[a].values[c[a]];
-    o << "," << stats[st].runs << "," << stats[st].exploded;
+    o << "," << stats[st].runs;
+    if (!spec.flag.empty()) o << "," << stats[st].exploded;
     for (const Stat& s : stats[st].metrics) {
       o << ",";
       if (s.n > 0) o << num(s.mean);
       o << ",";
       if (s.n > 1) o << num(s.sd);
+      if (spec.counts) o << "," << s.n;
     }
     o << "\n";
   }
@@ -145,7 +151,13 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
 
   const auto stats = per_setting(d, std::move(records));
   const auto& names = sweep_metric_names(d.command);
-  const std::vector<std::string> labels = {"components", "mean group size", "connections per module"};
+  // the three panels: which metric (index into names) and its axis label
+  std::vector<std::size_t> panel;
+  std::vector<std::string> labels;
+  for (const auto& [metric, label] : detail::sweep_command_spec(d.command).panels) {
+    panel.push_back(static_cast<std::size_t>(std::find(names.begin(), names.end(), metric) - names.begin()));
+    labels.push_back(label);
+  }
 
   // settings grouped by the values of the figure axes, in setting order
   std::map<std::vector<std::size_t>, std::vector<std::size_t>> figures;
@@ -172,7 +184,8 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
     }
     std::ostringstream dat;
     dat << "# " << title << "\n# " << d.plot.x;
-    for (std::size_t m = 0; m < labels.size(); ++m) dat << " " << names[m] << "_mean " << names[m] << "_sem";
+    for (std::size_t m = 0; m < labels.size(); ++m)
+      dat << " " << names[panel[m]] << "_mean " << names[panel[m]] << "_sem";
     dat << " n\n";
     std::vector<std::size_t> curves_with_points;
     for (std::size_t cv = 0; cv < n_curves; ++cv) {
@@ -180,15 +193,22 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
       std::size_t points = 0;
       for (std::size_t xi : x_order) {
         const std::size_t st = cell[cv][xi];
-        if (st >= d.settings() || stats[st].metrics[0].n == 0) continue;
+        if (st >= d.settings()) continue;
+        bool any = false;
+        for (std::size_t m : panel) any = any || stats[st].metrics[m].n > 0;
+        if (!any) continue;
         ++points;
-        const std::size_t n = stats[st].metrics[0].n;
         block << d.axes[xa].values[xi];
-        for (std::size_t m = 0; m < labels.size(); ++m) {
+        for (std::size_t m : panel) {
           const Stat& s = stats[st].metrics[m];
-          block << " " << num(s.mean) << " " << num(n > 1 ? s.sd / std::sqrt(static_cast<double>(n)) : 0.0);
+          if (s.n == 0) {
+            block << " NaN NaN";  // gnuplot leaves the point out
+            continue;
+          }
+          block << " " << num(s.mean) << " "
+                << num(s.n > 1 ? s.sd / std::sqrt(static_cast<double>(s.n)) : 0.0);
         }
-        block << " " << n << "\n";
+        block << " " << stats[st].runs - stats[st].exploded << "\n";
       }
       if (points == 0) continue;
       // gnuplot's `index` counts blocks separated by two blank lines

@@ -11,8 +11,10 @@
 
 #include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
+#include "modloco/files.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/sweep.hpp"
+#include "sweep/commands.hpp"
 
 namespace modloco {
 
@@ -77,6 +79,42 @@ std::string leaf_text(const toml::node& n, const ParamInfo& p, const std::string
   return {};
 }
 
+// a command parameter's value (e.g. optimise.budget = "90m" or 5400) in canonical text, refusals at file:line
+std::string command_value(const SweepDesign& d, const std::string& key, const toml::node& n) {
+  std::string text;
+  bool is_string = false;
+  if (auto v = n.value_exact<std::string>()) {
+    text = *v;
+    is_string = true;
+  } else if (auto f = n.value_exact<double>()) {
+    text = shortest(*f);
+  } else if (auto i = n.value_exact<std::int64_t>()) {
+    text = std::to_string(*i);
+  } else if (auto b = n.value_exact<bool>()) {
+    text = *b ? "true" : "false";
+  } else {
+    throw ConfigError(d.source, line_of(n), key,
+                      std::string("wrong type: ") + toml_type_name(n) + " (expected a string or a number)");
+  }
+  try {
+    return detail::canonical_command_value(d.command, key, text, is_string);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(d.source, line_of(n), key, e.what());
+  }
+}
+
+// a group file named by optimise.group, read now (relative to the sweep file) so that it travels with the runs
+void read_command_file(SweepDesign& d, const std::string& key, const std::string& value, int line) {
+  if (key != "optimise.group" || d.files.count(value)) return;
+  std::filesystem::path p(value);
+  if (p.is_relative()) p = std::filesystem::path(d.source).parent_path() / p;
+  try {
+    d.files[value] = read_file(p);
+  } catch (const std::exception& e) {
+    throw ConfigError(d.source, line, key, e.what());
+  }
+}
+
 // set one key, reporting a refusal at file:line
 void set_at(Scenario& s, const std::string& key, const std::string& text, const std::string& file, int line) {
   try {
@@ -133,13 +171,24 @@ Scenario setting_scenario(const SweepDesign& d, std::size_t setting) {
   Scenario s = d.base;
   const auto c = d.coordinates(setting);
   for (std::size_t a = 0; a < d.axes.size(); ++a)
-    set_at(s, d.axes[a].key, d.axes[a].values[c[a]], d.source, d.axes[a].line);
+    if (!detail::is_command_key(d.command, d.axes[a].key))
+      set_at(s, d.axes[a].key, d.axes[a].values[c[a]], d.source, d.axes[a].line);
   return s;
+}
+
+// the command's own parameters of one setting, without the seed
+std::map<std::string, std::string> setting_params(const SweepDesign& d, std::size_t setting) {
+  std::map<std::string, std::string> p = d.command_base;
+  const auto c = d.coordinates(setting);
+  for (std::size_t a = 0; a < d.axes.size(); ++a)
+    if (detail::is_command_key(d.command, d.axes[a].key)) p[d.axes[a].key] = d.axes[a].values[c[a]];
+  return p;
 }
 
 std::string compute_fingerprint(const SweepDesign& d) {
   Scenario base = d.base;
-  set_param(base, sweep_seed_key(d.command), "0", "sweep");
+  if (detail::sweep_command_spec(d.command).seed_in_scenario)
+    set_param(base, sweep_seed_key(d.command), "0", "sweep");
   std::ostringstream o;
   o << "modloco-sweep-v1\ncommand=" << d.command << "\nseed=" << d.seed << "\nrepetitions=" << d.repetitions
     << "\nbase=" << config_hash(base) << "\n";
@@ -148,6 +197,9 @@ std::string compute_fingerprint(const SweepDesign& d) {
     for (std::size_t i = 0; i < a.values.size(); ++i) o << (i ? "," : "") << a.values[i];
     o << "\n";
   }
+  // only commands with parameters of their own have these lines, so assemble sweeps keep their fingerprints
+  for (const auto& [k, v] : d.command_base) o << "param " << k << "=" << v << "\n";
+  for (const auto& [name, text] : d.files) o << "file " << name << "=" << fnv1a(text) << "\n";
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(o.str())));
   return buf;
@@ -179,8 +231,7 @@ std::vector<std::size_t> SweepDesign::coordinates(std::size_t setting) const {
 }
 
 std::string sweep_seed_key(const std::string& command) {
-  if (command == "assemble") return "assembly.seed";
-  throw std::invalid_argument("sweep: no seed key for command '" + command + "'");
+  return detail::sweep_command_spec(command).seed_key;
 }
 
 std::uint64_t sweep_run_seed(std::uint64_t sweep_seed, std::uint64_t index) {
@@ -219,11 +270,9 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
       if (!v)
         throw ConfigError(source, line, key,
                           std::string("wrong type: ") + toml_type_name(node) + " (expected a string)");
-      if (*v == "optimise" || *v == "gaits")
+      if (*v != "assemble" && *v != "optimise" && *v != "gaits")
         throw ConfigError(source, line, key,
-                          "'" + *v + "' sweeps are not supported yet (allowed: \"assemble\")");
-      if (*v != "assemble")
-        throw ConfigError(source, line, key, "unknown command '" + *v + "' (allowed: \"assemble\")");
+                          "unknown command '" + *v + "' (allowed: " + detail::sweep_command_list() + ")");
       d.command = *v;
     } else if (key == "sweep.seed") {
       auto v = node.value_exact<std::int64_t>();
@@ -256,7 +305,8 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
     }
   }
   if (d.command.empty())
-    throw ConfigError(source, line_of(*sw), "sweep.command", "missing (allowed: \"assemble\")");
+    throw ConfigError(source, line_of(*sw), "sweep.command",
+                      std::string("missing (allowed: ") + detail::sweep_command_list() + ")");
   if (!have_reps) throw ConfigError(source, line_of(*sw), "sweep.repetitions", "missing (integer >= 1)");
   const std::string seed_key = sweep_seed_key(d.command);
 
@@ -269,6 +319,16 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
   if (const toml::table* base = subtable(root, "base", source)) {
     for (const auto& [key, node] : leaves_in_file_order(*base)) {
       base_keys.push_back(key);
+      if (detail::is_command_key(d.command, key)) {
+        if (key == seed_key)
+          throw ConfigError(source, line_of(*node), key,
+                            "each run's seed is derived from sweep.seed; set that instead");
+        if (node->is_array())
+          throw ConfigError(source, line_of(*node), key, "an array in [base]; swept values go in [vary]");
+        d.command_base[key] = command_value(d, key, *node);
+        read_command_file(d, key, d.command_base[key], line_of(*node));
+        continue;
+      }
       const ParamInfo* info = find_info(key);
       if (!info) {
         set_at(d.base, key, "", source, line_of(*node));  // names the unknown key, with a suggestion
@@ -285,8 +345,9 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
   if (const toml::table* vary = subtable(root, "vary", source)) {
     for (const auto& [key, node] : leaves_in_file_order(*vary)) {
       const int line = line_of(*node);
-      const ParamInfo* info = find_info(key);
-      if (!info) {
+      const bool own = detail::is_command_key(d.command, key);
+      const ParamInfo* info = own ? nullptr : find_info(key);
+      if (!info && !own) {
         Scenario scratch;
         set_at(scratch, key, "", source, line);
         continue;
@@ -304,9 +365,15 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
       if (arr->empty()) throw ConfigError(source, line, key, "empty array (list at least one value)");
       SweepAxis axis{key, {}, line};
       for (const auto& el : *arr) {
-        Scenario scratch = d.base;
-        set_at(scratch, key, leaf_text(el, *info, source), source, line_of(el));
-        std::string canon = get_param(scratch, key);
+        std::string canon;
+        if (own) {
+          canon = command_value(d, key, el);
+          read_command_file(d, key, canon, line_of(el));
+        } else {
+          Scenario scratch = d.base;
+          set_at(scratch, key, leaf_text(el, *info, source), source, line_of(el));
+          canon = get_param(scratch, key);
+        }
         if (std::find(axis.values.begin(), axis.values.end(), canon) != axis.values.end())
           throw ConfigError(source, line_of(el), key, "value " + canon + " listed twice");
         axis.values.push_back(std::move(canon));
@@ -350,12 +417,22 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
   for (const auto& a : d.axes)
     if (a.key != d.plot.x && a.key != d.plot.curves) d.plot.figures.push_back(a.key);
 
-  // every setting must make a valid scenario, checked now rather than in the middle of the night
+  for (const auto& k : detail::required_command_keys(d.command)) {
+    const bool swept = std::any_of(d.axes.begin(), d.axes.end(), [&](const SweepAxis& a) { return a.key == k; });
+    if (!swept && !d.command_base.count(k))
+      throw ConfigError(source, 0, k, "missing: set it in [base] (or list values in [vary])");
+  }
+  // every setting must make a valid scenario (and, for optimise, a valid problem and algorithm), checked now
+  // rather than in the middle of the night
   for (std::size_t st = 0; st < d.settings(); ++st) {
     try {
-      validate(setting_scenario(d, st));
+      const Scenario sc = setting_scenario(d, st);
+      validate(sc);
+      detail::check_command_setting(d, sc, setting_params(d, st));
     } catch (const ConfigError& e) {
       throw ConfigError(source, 0, e.key(), "with " + setting_text(d, st) + ": " + strip_validate_prefix(e));
+    } catch (const std::exception& e) {  // a group file that is no world file, for example
+      throw ConfigError(source, 0, "", "with " + setting_text(d, st) + ": " + e.what());
     }
   }
   d.fingerprint = compute_fingerprint(d);
@@ -383,7 +460,11 @@ SweepRun sweep_run(const SweepDesign& d, std::uint64_t index) {
   r.repetition = static_cast<int>(index % static_cast<std::uint64_t>(d.repetitions));
   r.seed = sweep_run_seed(d.seed, index);
   r.scenario = setting_scenario(d, r.setting);
-  set_param(r.scenario, sweep_seed_key(d.command), std::to_string(r.seed), "sweep");
+  r.params = setting_params(d, r.setting);
+  if (detail::sweep_command_spec(d.command).seed_in_scenario)
+    set_param(r.scenario, sweep_seed_key(d.command), std::to_string(r.seed), "sweep");
+  else
+    r.params[sweep_seed_key(d.command)] = std::to_string(r.seed);
   validate(r.scenario);
   return r;
 }

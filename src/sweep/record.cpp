@@ -4,12 +4,11 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "modloco/assembly.hpp"
 #include "modloco/config.hpp"
-#include "modloco/results.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/sweep.hpp"
 #include "modloco/version.hpp"
+#include "sweep/commands.hpp"
 
 namespace modloco {
 
@@ -39,34 +38,17 @@ json typed_value(const std::string& key, const std::string& text) {
   return text;
 }
 
-json assemble_result(const Scenario& s) {
-  auto world = make_assembly_world(s);
-  const AssemblyRun run = run_assembly(*world, s.assembly.time);
-  const json full = json::parse(assembly_metrics_json(s, *world, run));
-  json r;
-  for (const char* k : {"components", "mean_group_size", "mean_connections_per_module", "docks",
-                        "largest_group", "singletons", "mean_docked_group_size", "exploded", "explosion",
-                        "sim_time", "steps", "docking_tests", "config_hash", "version"})
-    r[k] = full.at(k);
-  json sizes = json::array();
-  for (const auto& g : full.at("groups")) sizes.push_back(g.size());
-  r["group_sizes"] = sizes;
-  return r;
-}
-
 }  // namespace
 
 const std::vector<std::string>& sweep_metric_names(const std::string& command) {
-  static const std::vector<std::string> assemble = {
-      "components", "mean_group_size", "mean_connections_per_module", "docks", "largest_group", "singletons"};
-  if (command == "assemble") return assemble;
-  throw std::invalid_argument("sweep: no metrics for command '" + command + "'");
+  return detail::sweep_command_spec(command).metrics;
 }
 
 std::string sweep_task_input(const SweepDesign& d, const SweepRun& r) {
-  return json{
-      {"command", d.command}, {"config", dump_toml(r.scenario)}, {"config_hash", config_hash(r.scenario)}}
-      .dump();
+  json t = {{"command", d.command}, {"config", dump_toml(r.scenario)}, {"config_hash", config_hash(r.scenario)}};
+  const json extra = detail::command_task_input(d, r);
+  if (!extra.is_null()) t["command_input"] = extra;
+  return t.dump();
 }
 
 std::string run_sweep_task(const std::string& input) {
@@ -87,11 +69,7 @@ std::string run_sweep_task(const std::string& input) {
     throw std::runtime_error("sweep task: config read back as " + config_hash(s) + ", sent as " +
                              in["config_hash"].get<std::string>());
   const std::string command = in["command"].get<std::string>();
-  json result;
-  if (command == "assemble")
-    result = assemble_result(s);
-  else
-    throw std::runtime_error("sweep task: unknown command '" + command + "'");
+  const json result = detail::run_command(command, s, in.value("command_input", json()));
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return json{{"result", result}, {"wall_s", std::round(wall * 1000) / 1000}}.dump();
 }
@@ -102,7 +80,9 @@ std::string encode_sweep_record(const SweepDesign& d, const SweepRun& r, const s
   json params = json::object();
   const auto c = d.coordinates(r.setting);
   for (std::size_t a = 0; a < d.axes.size(); ++a)
-    params[d.axes[a].key] = typed_value(d.axes[a].key, d.axes[a].values[c[a]]);
+    params[d.axes[a].key] = detail::is_command_key(d.command, d.axes[a].key)
+                                ? detail::typed_command_value(d.axes[a].key, d.axes[a].values[c[a]])
+                                : typed_value(d.axes[a].key, d.axes[a].values[c[a]]);
   const json body = {{"run", r.index},
                      {"setting", r.setting},
                      {"repetition", r.repetition},
@@ -151,8 +131,11 @@ std::optional<SweepRecord> decode_sweep_record(const SweepDesign& d, const std::
     rec.run = run;
     rec.line = line;
     const json& res = j.at("result");
-    for (const auto& m : sweep_metric_names(d.command)) rec.values.emplace_back(m, res.at(m).get<double>());
-    rec.exploded = res.at("exploded").get<bool>();
+    // a metric the run lacks (null) is NaN here and left out of the statistics
+    for (const auto& m : sweep_metric_names(d.command))
+      rec.values.emplace_back(m, res.at(m).is_null() ? std::nan("") : res.at(m).get<double>());
+    const std::string& flag = detail::sweep_command_spec(d.command).flag;
+    rec.exploded = !flag.empty() && res.at(flag).get<bool>();
     return rec;
   } catch (const json::exception& e) {
     return no(std::string("missing or mistyped field: ") + e.what());

@@ -10,6 +10,7 @@
 #include "modloco/config.hpp"
 #include "modloco/sweep.hpp"
 #include "modloco/version.hpp"
+#include "sweep/commands.hpp"
 
 namespace modloco {
 
@@ -22,8 +23,9 @@ json manifest(const SweepDesign& d) {
   json axes = json::array();
   for (const auto& a : d.axes) axes.push_back({{"key", a.key}, {"values", a.values}});
   Scenario base = d.base;
-  set_param(base, sweep_seed_key(d.command), "0", "sweep");
-  return {{"format", "modloco-sweep-1"},
+  if (detail::sweep_command_spec(d.command).seed_in_scenario)
+    set_param(base, sweep_seed_key(d.command), "0", "sweep");
+  json m = {{"format", "modloco-sweep-1"},
           {"fingerprint", d.fingerprint},
           {"source", d.source},
           {"command", d.command},
@@ -33,16 +35,21 @@ json manifest(const SweepDesign& d) {
           {"axes", axes},
           {"base_config_hash", config_hash(base)},
           {"version", version()}};
+  if (!d.command_base.empty()) m["command_params"] = d.command_base;
+  return m;
 }
 
 // what differs between a folder's manifest and this sweep, in words
 std::string differences(const json& old, const json& now) {
   std::string w;
   auto add = [&](const std::string& s) { w += (w.empty() ? "" : "; ") + s; };
-  for (const char* k : {"command", "seed", "repetitions", "base_config_hash"})
-    if (!old.contains(k) || old[k] != now[k])
+  for (const char* k : {"command", "seed", "repetitions", "base_config_hash", "command_params"}) {
+    if (!old.contains(k) && !now.contains(k)) continue;
+    const json mine = now.contains(k) ? now.at(k) : json();
+    if (!old.contains(k) || old.at(k) != mine)
       add(std::string(k == std::string("base_config_hash") ? "base scenario" : k) + " " +
-          (old.contains(k) ? old[k].dump() : std::string("?")) + " there, " + now[k].dump() + " here");
+          (old.contains(k) ? old.at(k).dump() : std::string("?")) + " there, " + mine.dump() + " here");
+  }
   if (!old.contains("axes") || old["axes"] != now["axes"])
     add("swept parameters " + (old.contains("axes") ? old["axes"].dump() : std::string("?")) + " there, " +
         now["axes"].dump() + " here");

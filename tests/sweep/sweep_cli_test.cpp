@@ -410,7 +410,7 @@ TEST(SweepCli, BadInputIsRefusedWithExitCode2) {
       {head + "[vary]\ndock.l_max_cm = [0.2, -1]\n", "bad.toml:6: dock.l_max_cm: value -1.0 out of range"},
       {head + "[vary\n", "TOML syntax"},
       {head + "[vary]\ndock.lmax_cm = [0.2]\n", "did you mean 'dock.l_max_cm'"},
-      {"[sweep]\ncommand = \"gaits\"\nrepetitions = 1\n", "not supported yet"},
+      {"[sweep]\ncommand = \"fly\"\nrepetitions = 1\n", "unknown command 'fly'"},
   };
   for (const auto& c : cases) {
     write(dir / "bad.toml", c.doc);

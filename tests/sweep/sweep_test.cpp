@@ -121,7 +121,7 @@ TEST(SweepDesign, BadFilesNameFileLineAndKey) {
   const std::vector<Case> cases = {
       {"[sweep]\ncommand = \"assemble\"\nrepetitions = 0\n", "sweep.repetitions", 3},
       {"[sweep]\ncommand = \"fly\"\nrepetitions = 1\n", "sweep.command", 2},
-      {"[sweep]\ncommand = \"optimise\"\nrepetitions = 1\n", "sweep.command", 2},
+      {"[sweep]\ncommand = \"optimise\"\nrepetitions = 1\n", "optimise.group", 0},
       {"[sweep]\nrepetitions = 1\n", "sweep.command", 1},
       {"[sweep]\ncommand = \"assemble\"\n", "sweep.repetitions", 1},
       {head + "colour = 3\n", "sweep.colour", 5},

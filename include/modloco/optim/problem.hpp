@@ -5,8 +5,13 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+namespace modloco {
+class MpiSession;  // modloco/sweep.hpp
+}
 
 namespace modloco::optim {
 
@@ -40,8 +45,7 @@ struct Problem {
 void validate(const Problem& p);
 
 /// scores a batch of candidates of one problem. Implementations: in this process (SerialEvaluator), in forked
-/// worker processes (ProcessEvaluator); an MPI evaluator (rank 0 sends genes, other ranks run the same
-/// problem) implements the same two members.
+/// worker processes (ProcessEvaluator), on MPI ranks (MpiEvaluator).
 class BatchEvaluator {
  public:
   virtual ~BatchEvaluator() = default;
@@ -89,5 +93,46 @@ class ProcessEvaluator final : public BatchEvaluator {
 
 /// jobs == 1: a SerialEvaluator; jobs > 1: a ProcessEvaluator with that many workers; jobs == 0 refused
 std::unique_ptr<BatchEvaluator> make_local_evaluator(Problem problem, unsigned jobs);
+
+/// an evaluation that did not come back: the process running it died (or, with `interrupted`, a SIGINT or
+/// SIGTERM abandoned the batch). what() names the candidate(s) and where they ran.
+class EvaluationLost : public std::runtime_error {
+ public:
+  EvaluationLost(const std::string& what, bool interrupted)
+      : std::runtime_error(what), interrupted_(interrupted) {}
+  bool interrupted() const { return interrupted_; }
+
+ private:
+  bool interrupted_;
+};
+
+/// evaluates on MPI ranks through the sweep's task farm (modloco/sweep.hpp: run_farm over a process backend
+/// and MpiSession::workers): on rank 0, `jobs` forked evaluations at a time in this process and `jobs` on every
+/// other rank, each candidate handed to the next free slot. A candidate travels as `context` followed by its
+/// genes as raw doubles; the worker rank builds the problem from `context` (serve_evaluations), so ranks read no
+/// file; the fitness and cost come back as raw doubles, so values are exactly those of a serial evaluation.
+/// A forked evaluation that dies throws EvaluationLost naming the candidate and its rank, host and pid (the
+/// evaluations in flight elsewhere are finished first). SIGINT or SIGTERM during a batch (mpirun sends SIGTERM
+/// when a rank dies) abandons the batch: EvaluationLost with interrupted() true, naming what was in flight.
+class MpiEvaluator final : public BatchEvaluator {
+ public:
+  /// `session` must be rank 0 of several; `problem` must be what `context` builds on the workers
+  MpiEvaluator(Problem problem, std::string context, MpiSession& session, unsigned jobs);
+  ~MpiEvaluator() override;
+  MpiEvaluator(const MpiEvaluator&) = delete;
+  MpiEvaluator& operator=(const MpiEvaluator&) = delete;
+  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) override;
+  unsigned concurrency() const override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// on an MPI worker rank: evaluate the candidates rank 0's MpiEvaluator sends, `jobs` at a time (each in a
+/// forked child, the problem built by `make_problem` from the candidate's context), until rank 0 says stop;
+/// returns the exit code
+int serve_evaluations(MpiSession& session, const std::function<Problem(const std::string& context)>& make_problem,
+                      unsigned jobs);
 
 }  // namespace modloco::optim
