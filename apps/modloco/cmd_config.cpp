@@ -16,7 +16,9 @@ void add_config_command(CLI::App& app, Action& action) {
   cmd->add_flag("--dump", *dump, "print every key with its value, unit and allowed range (the default)");
   cmd->add_flag("--markdown", *markdown, "print the parameter table as Markdown (docs/parameters.md)");
   cmd->add_flag("--hash", *hash, "print only the config hash");
-  cmd->callback([&action, flags, markdown, hash] {
+  // the callback keeps every flag's variable alive: CLI11 writes through references to them while it parses,
+  // after this function has returned (ASan found --dump written to a freed bool)
+  cmd->callback([&action, flags, dump, markdown, hash] {
     action = [flags, markdown, hash] {
       if (*markdown) {
         std::cout << parameters_markdown();
