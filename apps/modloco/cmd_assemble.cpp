@@ -8,9 +8,8 @@
 #include "commands.hpp"
 #include "modloco/assembly.hpp"
 #include "modloco/config.hpp"
+#include "modloco/demo.hpp"
 #include "modloco/files.hpp"
-#include "modloco/plot.hpp"
-#include "modloco/results.hpp"
 #include "modloco/trajectory.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
@@ -28,13 +27,6 @@ struct AssembleOptions {
   bool record = false;
   double record_fps = RecordSettings{}.fps;
 };
-
-std::string metrics_plot_script() {
-  return "set datafile separator ','\nset key autotitle columnhead\nset multiplot layout 3,1 title 'assembly'\n"
-         "set xlabel 'time (s)'\nset ylabel 'components'\nplot 'metrics.csv' using 1:2 with lines notitle\n"
-         "set ylabel 'mean group size'\nplot 'metrics.csv' using 1:3 with lines notitle\n"
-         "set ylabel 'connections per module'\nplot 'metrics.csv' using 1:4 with lines notitle\n";
-}
 
 int run(const AssembleOptions& o) {
   const Scenario s = o.flags.build([&](Scenario& sc) {
@@ -91,19 +83,7 @@ int run(const AssembleOptions& o) {
   progress.done();
   if (rec) rec->end(*world);
   const std::filesystem::path out(o.out);
-  world->canonicalise();  // so that --load continues with the very same bits
-  write_file_atomic(out / "world.json", world_to_text(world->state(), config_hash(s)));
-  write_file_atomic(out / "metrics.json", assembly_metrics_json(s, *world, r));
-  std::string csv = "time,components,mean_group_size,mean_connections_per_module,docks,largest_group\n";
-  for (const auto& smp : r.series) {
-    char line[160];
-    std::snprintf(line, sizeof line, "%.3f,%d,%.6g,%.6g,%d,%d\n", smp.time, smp.metrics.components,
-                  smp.metrics.mean_group_size, smp.metrics.mean_connections_per_module, smp.metrics.docks,
-                  smp.metrics.largest_group);
-    csv += line;
-  }
-  write_file_atomic(out / "metrics.csv", csv);
-  if (!o.no_plot && !plot_with_gnuplot(out, "metrics", metrics_plot_script(), 800, 900))
+  if (!write_assembly_files(out, s, *world, r, !o.no_plot))  // canonicalises: --load continues with the same bits
     std::cerr << "modloco: note: gnuplot failed; metrics.gp left in " << o.out << "\n";
   const AssemblyMetrics& m = r.final_metrics;
   std::printf("%d modules, %.1f s simulated: %d docks, %d components, mean group size %.2f, "

@@ -34,6 +34,7 @@ void add_view_command(CLI::App& app, Action& action);
 void add_group_command(CLI::App& app, Action& action);
 void add_sweep_command(CLI::App& app, Action& action);
 void add_optimise_command(CLI::App& app, Action& action);
+void add_demo_command(CLI::App& app, Action& action);
 
 /// progress on stderr when it is a terminal: "label  45%  t=135/300 s  ETA 0:40"
 class Progress {

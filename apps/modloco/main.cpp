@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(modloco::version()));
   modloco::cli::Action action;
+  modloco::cli::add_demo_command(app, action);
   modloco::cli::add_assemble_command(app, action);
   modloco::cli::add_gaits_command(app, action);
   modloco::cli::add_group_command(app, action);

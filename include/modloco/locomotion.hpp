@@ -84,13 +84,25 @@ struct Evaluation {
   double half_step_distance = -1;  ///< distance at half the step, when that check ran (m)
 };
 
+/// sees the physics of one evaluation (not that of the half-step re-run), for recording it: `begin` once the group's
+/// World exists, before its first step; `step` after every physics step; `end` before the World goes away. It
+/// must only read the world: an observed evaluation takes the very same steps as one without.
+struct GaitObserver {
+  virtual ~GaitObserver() = default;
+  virtual void begin(const World&) {}
+  virtual void step(const World&) {}
+  virtual void end(const World&) {}
+};
+
 /// run one gait on a stood group (see group.hpp stand_group): settle, blend from holding to the oscillators over
 /// locomotion.transition, then measure over locomotion.eval_time. Network encodings first run the oscillators alone
 /// for locomotion.pretest_cycles: a diverging or saturating network scores 0 without touching the physics.
 /// Deterministic: the same inputs give the same Evaluation bit for bit.
-Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait& gait);
+Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait& gait,
+                         GaitObserver* observer = nullptr);
 
 /// the same from genes
-Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes);
+Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes,
+                          GaitObserver* observer = nullptr);
 
 }  // namespace modloco

@@ -200,7 +200,8 @@ Vec3 com_velocity(const World& w) {
   return (1 / mass) * p;
 }
 
-Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool half_step_check) {
+Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool half_step_check,
+                    GaitObserver* observer) {
   Evaluation ev;
   const LocomotionParams& L = base.locomotion;
   Scenario s = base;
@@ -244,7 +245,17 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   const auto settle_steps = static_cast<std::uint64_t>(std::llround(L.settle / dt));
   const auto blend_steps = static_cast<std::uint64_t>(std::llround(L.transition / dt));
   const auto eval_steps = static_cast<std::uint64_t>(std::llround(L.eval_time / dt));
-  w.advance_to(static_cast<double>(settle_steps) * dt);
+  if (observer) {
+    observer->begin(w);
+    // World::advance_to, one step at a time
+    const auto target = static_cast<std::uint64_t>(std::llround(static_cast<double>(settle_steps) * dt / dt));
+    while (w.steps() < target && !w.exploded()) {
+      w.step();
+      observer->step(w);
+    }
+  } else {
+    w.advance_to(static_cast<double>(settle_steps) * dt);
+  }
   const double z0 = w.centre_of_mass()[2];
   Vec3 p0{0, 0, 0};
   double airborne = 0;
@@ -261,6 +272,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
         w.set_joint_target(m, a, (1 - blend) * hold[k] + blend * drive.x(k));
       }
     w.step();
+    if (observer) observer->step(w);
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     // the honesty measures, over the transition and the evaluation
     const Vec3 c = w.centre_of_mass();
@@ -279,6 +291,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     }
     ev.solver_messages += w.contact_stats().solver_messages;
   }
+  if (observer) observer->end(w);
   ev.sim_seconds += w.time();
   if (blend_steps == 0) p0 = w.centre_of_mass();  // (unreachable with a transition; kept for transition = 0)
   if (w.exploded()) {
@@ -325,7 +338,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   } else if (half_step_check && ev.distance > L.half_step_min) {
     Scenario fine = base;
     fine.world.step = base.world.step / 2;
-    const Evaluation again = run_once(fine, group, gait, false);
+    const Evaluation again = run_once(fine, group, gait, false, nullptr);
     ev.sim_seconds += again.sim_seconds;
     ev.half_step_distance = again.rejected ? 0 : again.distance;
     const double change = std::abs(ev.half_step_distance - ev.distance) / ev.distance;
@@ -341,13 +354,15 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
 
 }  // namespace
 
-Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait& gait) {
-  return run_once(s, group, gait, true);
+Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait& gait, GaitObserver* observer) {
+  return run_once(s, group, gait, true, observer);
 }
 
-Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes) {
+Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes,
+                          GaitObserver* observer) {
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
-  return evaluate_gait(s, group, decode(w, e, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin));
+  return evaluate_gait(s, group, decode(w, e, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin),
+                       observer);
 }
 
 }  // namespace modloco

@@ -2,6 +2,7 @@
 // Checks that the page raised no JavaScript error, that it reports the frame, module and docking counts of the
 // trajectory file, that it played, and that its screenshot shows a rendered scene (many colours in the middle).
 // A second page holds two segments (the run, then a wheel-less one) and must play from the first into the second.
+// A third is the replay a tiny `modloco demo` writes: the assembly, then the learned gait.
 // Usage: node browser_test.mjs --cli MODLOCO --chromium CHROMIUM --work DIR   (exit 77: skipped, no Chromium)
 import { spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
@@ -189,7 +190,35 @@ check(two.attr('segments') === '2' && two.attr('segment') === '1',
 check(expected2.frames === expected.frames + 32 && expected2.modules === 6, 'the merged file has both segments');
 
 if (existsSync(shot)) {
-  const img = readPng(shot);
+  const c = sceneColours(shot);
+  check(c.width === 800 && c.colours >= 12, 'the screenshot shows a scene (' + c.colours + ' colours in its middle)');
+} else {
+  check(false, 'Chromium wrote a screenshot' + (one.stderr ? ': ' + one.stderr.slice(-400) : ''));
+}
+
+// the demo's own page: a tiny `modloco demo` (the scene above, short gait evaluations, a small budget) writes
+// replay.html with the assembly and the learned gait; started near the end of the assembly, it must play into
+// the gait and show it
+const demoDir = join(work, 'demo');
+const demo = run(cli, ['demo', '--modules', '6', '--time', '4', '--seed', '2', '--budget', '40s', '--jobs', '2',
+  '--set', 'world.arena_radius=0.15', '--set', 'assembly.min_spacing=0.07', '--set', 'dock.d_max_cm=0.5',
+  '--set', 'dock.l_max_cm=0.8', '--set', 'dock.delta_max_deg=15', '--set', 'locomotion.settle=0.2',
+  '--set', 'locomotion.transition=0.3', '--set', 'locomotion.eval_time=1', '--out', demoDir], 240000);
+check(demo.status === 0, 'demo exits 0' + (demo.status ? ': ' + demo.stderr.slice(-600) : ''));
+const expected3 = headerCounts(join(demoDir, 'trajectory.mlt'));
+const summary = JSON.parse(readFileSync(join(demoDir, 'summary.json'), 'utf8'));
+check(summary.trajectory.segments.length === 2 && summary.trajectory.segments[1].name === 'learned gait',
+  'the demo recorded the assembly and the learned gait');
+check(expected3.modules === 6 && expected3.frames === summary.trajectory.segments[0].frames +
+  summary.trajectory.segments[1].frames, 'the demo file holds both segments (' + expected3.frames + ' frames)');
+const demoShot = join(work, 'demo.png');
+const three = openPage(join(demoDir, 'replay.html'), '#t=3.5', demoShot);
+checkPage('demo', three, { ...expected3, from: 3.5 });
+check(three.attr('segments') === '2' && three.attr('segment') === '1',
+  'demo: it played on into the learned gait (' + three.attr('segment') + ' of ' + three.attr('segments') + ')');
+
+function sceneColours(file) {
+  const img = readPng(file);
   // the middle of the 3-D view, clear of the text overlays and of the control bar
   const colours = new Set();
   const x0 = Math.floor(img.width * 0.25);
@@ -201,9 +230,13 @@ if (existsSync(shot)) {
       const i = (y * img.width + x) * img.channels;
       colours.add((img.px[i] << 16) | (img.px[i + 1] << 8) | img.px[i + 2]);
     }
-  check(img.width === 800 && colours.size >= 12, 'the screenshot shows a scene (' + colours.size + ' colours in its middle)');
+  return { width: img.width, colours: colours.size };
+}
+if (existsSync(demoShot)) {
+  const c = sceneColours(demoShot);
+  check(c.width === 800 && c.colours >= 12, 'the demo screenshot shows a scene (' + c.colours + ' colours in its middle)');
 } else {
-  check(false, 'Chromium wrote a screenshot' + (one.stderr ? ': ' + one.stderr.slice(-400) : ''));
+  check(false, 'Chromium wrote the demo screenshot' + (three.stderr ? ': ' + three.stderr.slice(-400) : ''));
 }
 
 console.log(`${passed} passed, ${failed} failed`);
