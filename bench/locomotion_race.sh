@@ -1,0 +1,105 @@
+#!/bin/bash
+# The benchmark of issue 4's "Done when": for each algorithm and seed, `modloco optimise` on the 4-module
+# reference group, then the simulated time each run needed before its best honest gait covered 0.5 m and 1 m in
+# the evaluation window (locomotion.eval_time, 20 s), the median over seeds, and a re-score of every best gait
+# with `modloco evaluate`. Not a test: a harmonic gait (sa, random, cmaes) costs about 0.1 CPU second per simulated
+# second, half-step re-run included; the GA encodings less, since the network pre-test rejects many gaits in 10 s.
+#
+# usage: bench/locomotion_race.sh run    [--modloco BIN] [--out DIR] [--budget 1h] [--seeds "1 2 3"]
+#                                        [--algos "sa ga ga-phase random cmaes"] [--procs 2] [--group FILE]
+#        bench/locomotion_race.sh report [--modloco BIN] [--out DIR] [--thresholds "0.5 1"]
+# `run` skips finished runs and resumes interrupted ones (stop it with SIGINT to the optimise processes and start it
+# again with the same arguments); CPU seconds (user + sys, all sessions) go to DIR/ALGO-sSEED.cpu; runs go two at a
+# time under `nice -n 10`, each with --jobs 1. `report` prints a Markdown table and writes DIR/report.md.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+mode=${1:-}; shift || true
+modloco=$here/build/modloco out=runs/locomotion_race budget=1h seeds="1 2 3"
+algos="sa ga ga-phase random cmaes" procs=2 group=$here/data/groups/chain4.json thresholds="0.5 1"
+while [ $# -gt 0 ]; do
+  case $1 in
+    --modloco) modloco=$2 ;; --out) out=$2 ;; --budget) budget=$2 ;; --seeds) seeds=$2 ;;
+    --algos) algos=$2 ;; --procs) procs=$2 ;; --group) group=$2 ;; --thresholds) thresholds=$2 ;;
+    *) echo "locomotion_race.sh: unknown argument '$1' (see the usage line at the top)" >&2; exit 2 ;;
+  esac
+  shift 2
+done
+[ -x "$modloco" ] || { echo "locomotion_race.sh: no modloco at '$modloco' (--modloco BIN)" >&2; exit 2; }
+
+one_run() {  # algo seed
+  local dir=$out/$1-s$2
+  if [ -f "$dir/best.json" ] && grep -q '"status": "complete"' "$dir/best.json"; then return 0; fi
+  local resume=""
+  [ -f "$dir/checkpoint" ] && resume=--resume
+  /usr/bin/time -a -f "%U %S" -o "$dir.cpu" nice -n 10 "$modloco" optimise --group "$group" --algo "$1" \
+    --budget "$budget" --seed "$2" --jobs 1 --out "$dir" $resume > "$dir.out" 2>&1 ||
+    echo "locomotion_race.sh: $1 seed $2 failed, see $dir.out" >&2
+  tail -2 "$dir.out" | head -1
+}
+
+case $mode in
+  run)
+    mkdir -p "$out"
+    export -f one_run; export out modloco group budget
+    # seed-major, so that an early stop still has every algorithm on the first seeds
+    for s in $seeds; do for a in $algos; do echo "$a $s"; done; done |
+      xargs -P "$procs" -L 1 bash -c 'one_run "$0" "$1"'
+    ;;
+  report)
+    python3 - "$out" "$modloco" "$thresholds" <<'PY'
+import csv, glob, json, os, re, statistics, subprocess, sys
+out, modloco, thresholds = sys.argv[1], sys.argv[2], [float(t) for t in sys.argv[3].split()]
+def fmt(s):
+    return "%.0f min" % (s / 60) if s < 5400 else "%.1f h" % (s / 3600)
+runs = {}
+for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
+    if not os.path.isdir(d) or not os.path.exists(os.path.join(d, "best.json")): continue
+    algo, seed = re.match(r"(.*)-s(\d+)$", os.path.basename(d)).groups()
+    best = json.load(open(os.path.join(d, "best.json")))
+    rows = list(csv.DictReader(open(os.path.join(d, "log.csv"))))
+    reach = {}
+    for t in thresholds:  # the first logged step whose best so far is at least t (a step's end, not the evaluation)
+        reach[t] = next((float(r["sim_seconds"]) for r in rows if float(r["best"]) >= t), None)
+    ev = subprocess.run([modloco, "evaluate", "--params", os.path.join(d, "best.json")], capture_output=True, text=True)
+    m = re.search(r"^fitness (\S+)", ev.stdout, re.M)
+    rescored = float(m.group(1)) if m else float("nan")
+    # /usr/bin/time appends "user sys" per session (and a line of its own when the command failed or was killed)
+    cpu = [float(x) for l in (open(d + ".cpu").read().splitlines() if os.path.exists(d + ".cpu") else [])
+           if re.fullmatch(r"[0-9.]+ [0-9.]+", l.strip()) for x in l.split()]
+    runs.setdefault(algo, []).append(dict(seed=int(seed), best=best["fitness"], budget=best["sim_seconds"],
+        evals=best["evaluations"], status=best["status"], reach=reach, rescored=rescored, code=ev.returncode,
+        found=best["found_at"]["sim_seconds"], cpu=sum(cpu) if cpu else float("nan")))
+lines = ["| algorithm | seeds | simulated per run | best distance per seed (m / 20 s) | " +
+         " | ".join("to %g m: median (reached by)" % t for t in thresholds) + " | re-scored = logged | CPU per run |",
+         "|---" * (6 + len(thresholds)) + "|"]
+for algo in ["sa", "ga", "ga-phase", "random", "cmaes"] + sorted(set(runs) - {"sa", "ga", "ga-phase", "random", "cmaes"}):
+    if algo not in runs: continue
+    rs = sorted(runs[algo], key=lambda r: r["seed"])
+    n = len(rs)
+    cells = []
+    for t in thresholds:
+        # censored median: runs that never reached t count as "beyond their budget" (larger than any reached time)
+        times = sorted((r["reach"][t] if r["reach"][t] is not None else float("inf")) for r in rs)
+        k = sum(1 for x in times if x != float("inf"))
+        med = statistics.median_low(times) if n % 2 == 0 else times[n // 2]
+        budget = min(r["budget"] for r in rs)
+        cells.append("%s (%d of %d)" % (fmt(med) if med != float("inf") else "> " + fmt(budget), k, n))
+    same = all(abs(r["rescored"] - r["best"]) <= 5e-7 for r in rs)
+    lines.append("| `%s` | %s | %s | %s | %s | %s | %.0f s |" % (
+        algo, ",".join(str(r["seed"]) for r in rs), fmt(statistics.median(r["budget"] for r in rs)),
+        ", ".join("%.3f" % r["best"] for r in rs), " | ".join(cells),
+        "yes" if same else "NO: " + ", ".join("%.6f vs %.6f" % (r["rescored"], r["best"]) for r in rs),
+        statistics.median(r["cpu"] for r in rs)))
+text = "\n".join(lines) + "\n"
+print(text, end="")
+detail = ["", "| run | best (m) | found at | evaluations | status | evaluate exit |", "|---|---|---|---|---|---|"]
+for algo, rs in sorted(runs.items()):
+    for r in sorted(rs, key=lambda r: r["seed"]):
+        detail.append("| %s seed %d | %.4f | %s | %d | %s | %d |" % (algo, r["seed"], r["best"], fmt(r["found"]),
+                                                                  r["evals"], r["status"], r["code"]))
+print("\n".join(detail))
+open(os.path.join(out, "report.md"), "w").write(text + "\n".join(detail) + "\n")
+PY
+    ;;
+  *) sed -n 8,11p "$0" >&2; exit 2 ;;
+esac
