@@ -3,7 +3,7 @@
 // std::invalid_argument or std::runtime_error (what run_optimisation documents); anything else, a crash or a
 // run that never ends is a bug.
 //
-// The problem is the command's gait problem for data/groups/chain4.json (kept as it was when the seeds were
+// The problem is the command's gait problem (optim::gait_problem) for data/groups/chain4.json (kept as it was when the seeds were
 // made, in data/fuzz/checkpoint/group/: same name, bounds, blocks and cost,
 // so checkpoints written by `modloco optimise --group data/groups/chain4.json` resume here) with a cheap
 // stand-in fitness instead of the physics. The algorithm, seed and options are read from the checkpoint's
@@ -18,6 +18,7 @@
 #include "modloco/group.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/optim/driver.hpp"
+#include "modloco/optim/gait_problem.hpp"
 #include "modloco/world_file.hpp"
 
 namespace {
@@ -29,28 +30,14 @@ struct GroupSetup {
   Scenario s;
   WorldState group;
   GroupSetup() {
-    const WorldState w = load_world_file(MODLOCO_SOURCE_DIR "/data/fuzz/checkpoint/group/chain4.json");
-    group = stand_group(s.module, sub_world(w, world_groups(w).front()));
+    group = optim::load_gait_group(MODLOCO_SOURCE_DIR "/data/fuzz/checkpoint/group/chain4.json", s);
     setenv("PATH", "/nonexistent-modloco-fuzz", 1);
   }
 };
 
-// as apps/modloco/cmd_optimise.cpp builds it, but scored by a smooth function of the genes
+// the command's problem (optim/gait_problem.hpp), scored by a smooth function of the genes instead of physics
 optim::Problem gait_problem(const GroupSetup& g, Encoding e) {
-  const Wiring w = wire_group(static_cast<int>(g.group.modules.size()), g.group.docks);
-  optim::Problem p;
-  p.name = std::string("gait/") + to_string(e) + "/" + std::to_string(g.group.modules.size());
-  const std::size_t n = genome_size(w, e);
-  p.lower.assign(n, 0.0);
-  p.upper.assign(n, 1.0);
-  const auto b = genome_blocks(w, e);
-  for (std::size_t m = 0; m + 1 < b.size(); ++m) {
-    std::vector<std::size_t> block;
-    for (std::size_t k = b[m]; k < b[m + 1]; ++k) block.push_back(k);
-    p.blocks.push_back(block);
-  }
-  const LocomotionParams& L = g.s.locomotion;
-  p.sim_seconds = (e == Encoding::harmonic ? 0 : L.pretest_cycles / L.frequency) + L.settle + L.transition + L.eval_time;
+  optim::Problem p = optim::gait_problem(g.s, g.group, e);
   p.fitness = [](const optim::Genes& x) {
     double f = 0;
     for (std::size_t i = 0; i < x.size(); ++i) f -= (x[i] - 0.3) * (x[i] - 0.3) * static_cast<double>(1 + i % 3);
