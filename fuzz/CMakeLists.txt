@@ -19,7 +19,12 @@ foreach(entry ${MODLOCO_FUZZ_TARGETS})
   if(MODLOCO_BUILD_TESTS)
     add_executable(fuzz_${name}_replay ${src} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
     list(APPEND _fuzz_programs fuzz_${name}_replay)
-    add_test(NAME fuzz.${name}.replay COMMAND fuzz_${name}_replay --min-accepted ${min_accepted} ${corpus}/seeds ${corpus}/regressions)
+    # git keeps no empty folder: a target without regressions yet has only its seeds
+    set(dirs ${corpus}/seeds)
+    if(EXISTS ${corpus}/regressions)
+      list(APPEND dirs ${corpus}/regressions)
+    endif()
+    add_test(NAME fuzz.${name}.replay COMMAND fuzz_${name}_replay --min-accepted ${min_accepted} ${dirs})
     # under MODLOCO_SANITIZE: the one known leak inside Boost (lsan.supp, docs/hardening.md)
     set_tests_properties(fuzz.${name}.replay PROPERTIES TIMEOUT 300
       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")

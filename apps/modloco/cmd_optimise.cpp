@@ -83,6 +83,12 @@ int run_optimise(const OptimiseOptions& o) {
       throw ConfigError("--encoding", 0, o.encoding, err.what());
     }
   }
+  // the folder's state, checked before anything is made (a refused run leaves no folder behind)
+  const std::filesystem::path checkpoint = std::filesystem::path(o.out) / "checkpoint";
+  if (o.resume && !std::filesystem::exists(checkpoint))
+    throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
+  if (!o.resume && std::filesystem::exists(checkpoint))
+    throw OutputDirError(o.out + " already holds a checkpoint: resume it with --resume, or choose another folder");
   const WorldState group = load_group(o.group, s);
   nlohmann::json meta = {{"group", o.group},
                          {"group_modules", group.modules.size()},
@@ -143,30 +149,56 @@ struct EvaluateOptions {
 };
 
 int run_evaluate(const EvaluateOptions& o) {
+  std::string text;
+  try {
+    text = read_file(o.params);
+  } catch (const std::exception& e) {
+    throw ConfigError("--params", 0, "", e.what());  // read_file names the path and the problem
+  }
   nlohmann::json best;
   try {
-    best = nlohmann::json::parse(read_file(o.params));
+    best = nlohmann::json::parse(text);
   } catch (const std::exception& e) {
     throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
   }
+  if (!best.is_object()) throw ConfigError(o.params, 0, "", "not a best.json: expected a JSON object");
   const auto meta = best.value("meta", nlohmann::json::object());
-  // the scenario the gait was learned in, then the command line's own flags on top
-  Scenario learned;
-  if (meta.contains("config") && meta["config"].is_string())
-    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
-  const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
-    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
-  });
-  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
-  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
-  const WorldState group = load_group(group_path, s);
-  const Encoding e = parse_encoding(meta.value("encoding", std::string("harmonic")));
-  if (!best.contains("genes") || !best["genes"].is_array()) throw ConfigError(o.params, 0, "genes", "missing");
+  if (!meta.is_object()) throw ConfigError(o.params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
+  // the genes' shape first: a file that is no best.json at all is named as such before anything else is read
+  if (!best.contains("genes")) throw ConfigError(o.params, 0, "genes", "missing");
+  if (!best["genes"].is_array())
+    throw ConfigError(o.params, 0, "genes", std::string("expected an array of numbers, found ") + best["genes"].type_name());
   std::vector<double> genes;
   for (const auto& g : best["genes"]) {
     if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
     genes.push_back(g.get<double>());
   }
+  // every gait problem's genes are normalised to [0, 1] (gait_problem); the decoder would clamp anything else
+  for (std::size_t i = 0; i < genes.size(); ++i)
+    if (!(genes[i] >= 0.0 && genes[i] <= 1.0))
+      throw ConfigError(o.params, 0, "genes[" + std::to_string(i) + "]",
+                        "value " + nlohmann::json(genes[i]).dump() + " outside [0, 1]");
+  // the scenario the gait was learned in, then the command line's own flags on top
+  Scenario learned;
+  if (meta.contains("config") && !meta["config"].is_string())
+    throw ConfigError(o.params, 0, "meta.config", "expected the scenario as TOML text");
+  if (meta.contains("config") && meta["config"].is_string())
+    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
+  const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
+    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
+  });
+  for (const char* k : {"group", "encoding"})
+    if (meta.contains(k) && !meta[k].is_string())
+      throw ConfigError(o.params, 0, std::string("meta.") + k, std::string("expected a string, found ") + meta[k].type_name());
+  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
+  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
+  Encoding e = Encoding::harmonic;
+  try {
+    e = parse_encoding(meta.value("encoding", std::string("harmonic")));
+  } catch (const std::invalid_argument& err) {
+    throw ConfigError(o.params, 0, "meta.encoding", err.what());
+  }
+  const WorldState group = load_group(group_path, s);
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   if (genes.size() != genome_size(w, e))
     throw ConfigError(o.params, 0, "genes",

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "modloco/assembly.hpp"
 #include "modloco/world_file.hpp"
@@ -48,7 +49,24 @@ std::string first_difference(const std::string& a, const std::string& b) {
   return "line " + std::to_string(line) + ": '" + excerpt(a) + "' vs '" + excerpt(b) + "'";
 }
 
-void expect_refused(const std::string& text, const std::string& field, const std::string& words) {
+// Some cases below put a bad value in front of the good one and park the good one under the key "x", which keeps
+// the text valid JSON. The loader refuses unknown keys before it reads the values, so the parked values are
+// dropped here: what is left is the good file with exactly one value made bad.
+void drop_parked(nlohmann::json& j) {
+  if (j.is_object()) j.erase("x");
+  if (j.is_structured())
+    for (auto& v : j) drop_parked(v);
+}
+std::string without_parked(const std::string& text) {
+  if (text.find("\"x\":") == std::string::npos) return text;
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) return text;
+  drop_parked(j);
+  return j.dump(1);
+}
+
+void expect_refused(const std::string& bad, const std::string& field, const std::string& words) {
+  const std::string text = without_parked(bad);
   try {
     world_from_text(text, "w.json");
     ADD_FAILURE() << "accepted a bad world file (" << field << ")";
@@ -133,7 +151,13 @@ TEST(WorldFile, BadFilesAreRefusedNamingTheField) {
                  "unknown face 'long_left'");
   expect_refused(replace_once(good, "\"module\": 1", "\"module\": 99"), "docks[0].b.module", "out of range");
   expect_refused(replace_once(good, "\"module\": 1", "\"module\": 0"), "docks[0]", "cannot dock to itself");
-  expect_refused(replace_once(good, "\"wander\": {", "\"wanderer\": {"), "modules[0].wander", "missing");
+  // a misspelt field is named as unknown; a field left out is named as missing
+  expect_refused(replace_once(good, "\"wander\": {", "\"wanderer\": {"), "modules[0].wanderer", "unknown key");
+  {
+    nlohmann::json j = nlohmann::json::parse(good);
+    j["modules"][0].erase("wander");
+    expect_refused(j.dump(1), "modules[0].wander", "missing");
+  }
 }
 
 TEST(WorldFile, FaceDockedTwiceIsRefused) {
