@@ -39,20 +39,7 @@ struct OptimiseOptions {
 int run_optimise(const OptimiseOptions& o) {
   // under mpirun/srun: rank 0 runs the algorithm, the other ranks evaluate what it sends (docs/optimisers.md)
   std::optional<MpiSession> mpi;
-  if (MpiSession::launched()) {
-    if (!MpiSession::available()) {
-      const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
-      if (size && std::atoi(size) > 1) {
-        const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
-        if (!rank || std::atoi(rank) == 0)
-          std::cerr << "modloco: optimise: started by mpirun, but this modloco was built without MPI "
-                       "(install libopenmpi-dev and rebuild, or run without mpirun and use --jobs N)\n";
-        return kExitBadInput;
-      }
-    } else {
-      mpi.emplace();
-    }
-  }
+  if (!join_mpi("optimise", mpi)) return kExitBadInput;
   const bool distributed = mpi && mpi->size() > 1;
   if (distributed && mpi->rank() > 0) {
     if (o.jobs == 0) return kExitBadInput;  // rank 0 says why

@@ -55,20 +55,7 @@ std::string describe_run(const SweepDesign& d, std::uint64_t run) {
 
 int run(const SweepFlags& o) {
   std::optional<MpiSession> mpi;
-  if (MpiSession::launched()) {
-    if (!MpiSession::available()) {
-      const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
-      if (size && std::atoi(size) > 1) {
-        const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
-        if (!rank || std::atoi(rank) == 0)
-          std::cerr << "modloco: sweep: started by mpirun, but this modloco was built without MPI "
-                       "(install libopenmpi-dev and rebuild, or run without mpirun and use --jobs N)\n";
-        return kExitBadInput;
-      }
-    } else {
-      mpi.emplace();
-    }
-  }
+  if (!join_mpi("sweep", mpi)) return kExitBadInput;
   const bool distributed = mpi && mpi->size() > 1;
   const unsigned jobs = o.jobs ? o.jobs : (distributed ? 1 : cpu_count());
   if (distributed && mpi->rank() > 0) return mpi->serve(run_sweep_task, jobs);

@@ -2,9 +2,11 @@
 // Each subcommand lives in its own cmd_*.cpp and registers itself here.
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "modloco/params.hpp"
+#include "modloco/sweep.hpp"
 
 namespace modloco::cli {
 
@@ -35,6 +37,10 @@ void add_group_command(CLI::App& app, Action& action);
 void add_sweep_command(CLI::App& app, Action& action);
 void add_optimise_command(CLI::App& app, Action& action);
 void add_demo_command(CLI::App& app, Action& action);
+
+/// under mpirun/srun, join the MPI session (into `mpi`); outside them, leave `mpi` empty. False when this
+/// modloco was built without MPI but started on several ranks: rank 0 has said so on stderr, naming `command`.
+bool join_mpi(const char* command, std::optional<MpiSession>& mpi);
 
 /// progress on stderr when it is a terminal: "label  45%  t=135/300 s  ETA 0:40"
 class Progress {

@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <iostream>
 
 #include "commands.hpp"
 #include "modloco/config.hpp"
@@ -56,6 +58,21 @@ void Progress::update(double fraction, const std::string& detail) {
 
 void Progress::done() {
   if (tty_ && last_ >= 0) std::fprintf(stderr, "\n");
+}
+
+bool join_mpi(const char* command, std::optional<MpiSession>& mpi) {
+  if (!MpiSession::launched()) return true;
+  if (MpiSession::available()) {
+    mpi.emplace();
+    return true;
+  }
+  const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
+  if (!size || std::atoi(size) <= 1) return true;  // one rank: run as without mpirun
+  const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+  if (!rank || std::atoi(rank) == 0)
+    std::cerr << "modloco: " << command << ": started by mpirun, but this modloco was built without MPI "
+                 "(install libopenmpi-dev and rebuild, or run without mpirun and use --jobs N)\n";
+  return false;
 }
 
 }  // namespace modloco::cli
