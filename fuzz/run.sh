@@ -36,7 +36,9 @@ for t in "${targets[@]}"; do
   mkdir -p "$work" "$crashes"
   echo "== fuzz $t for ${seconds} s"
   args=(-max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 -print_final_stats=1
-        -artifact_prefix="$crashes/" "$work" "data/fuzz/$t/seeds" "data/fuzz/$t/regressions")
+        -artifact_prefix="$crashes/" "$work" "data/fuzz/$t/seeds")
+  # git keeps no empty folder, and libFuzzer stops at a corpus folder that is missing
+  if [ -d "data/fuzz/$t/regressions" ]; then args+=("data/fuzz/$t/regressions"); fi
   if [ "$jobs" -gt 1 ]; then args=(-fork="$jobs" -ignore_crashes=1 "${args[@]}"); fi
   if ! nice -n "$nice" "$build/fuzz/fuzz_$t" "${args[@]}" >"$build/fuzz-$t.log" 2>&1; then
     failed+=("$t")
