@@ -87,6 +87,46 @@ inline std::string slurp(const std::filesystem::path& p) {
   return ss.str();
 }
 
+/// a process as /proc/PID/stat shows it
+struct Proc {
+  pid_t pid, ppid;
+  std::string comm;
+};
+
+inline std::vector<Proc> processes() {
+  std::vector<Proc> v;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string n = e.path().filename().string();
+    if (n.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = slurp(e.path() / "stat");
+    const auto open = stat.find('('), close = stat.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    Proc p{std::stoi(n), 0, stat.substr(open + 1, close - open - 1)};
+    std::istringstream rest(stat.substr(close + 2));
+    char state;
+    rest >> state >> p.ppid;
+    v.push_back(p);
+  }
+  return v;
+}
+
+/// the processes under `root` (children, their children, ...): a test only ever looks at its own
+inline std::vector<Proc> descendants(pid_t root) {
+  const auto ps = processes();
+  std::vector<Proc> out;
+  std::vector<pid_t> frontier{root};
+  while (!frontier.empty()) {
+    const pid_t p = frontier.back();
+    frontier.pop_back();
+    for (const auto& q : ps)
+      if (q.ppid == p) {
+        out.push_back(q);
+        frontier.push_back(q.pid);
+      }
+  }
+  return out;
+}
+
 inline void write_text(const std::filesystem::path& p, const std::string& text) {
   std::filesystem::create_directories(p.parent_path());
   std::ofstream(p, std::ios::binary) << text;

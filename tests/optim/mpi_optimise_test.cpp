@@ -17,7 +17,6 @@
 #include "cli/cli_run.hpp"
 #include "modloco/sweep.hpp"
 
-extern char** environ;
 
 namespace fs = std::filesystem;
 using modloco::test::slurp;
@@ -73,44 +72,7 @@ const fs::path& reference(const std::string& a, const std::string& budget) {
   return made[a + budget] = d;
 }
 
-struct Proc {
-  pid_t pid, ppid;
-  std::string comm;
-};
-
-std::vector<Proc> processes() {
-  std::vector<Proc> v;
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string n = e.path().filename().string();
-    if (n.find_first_not_of("0123456789") != std::string::npos) continue;
-    const std::string stat = slurp(e.path() / "stat");
-    const auto open = stat.find('('), close = stat.rfind(')');
-    if (open == std::string::npos || close == std::string::npos) continue;
-    Proc p{std::stoi(n), 0, stat.substr(open + 1, close - open - 1)};
-    std::istringstream rest(stat.substr(close + 2));
-    char state;
-    rest >> state >> p.ppid;
-    v.push_back(p);
-  }
-  return v;
-}
-
-// the processes under `root`: only this test's own are ever looked at (other suites may run MPI too)
-std::vector<Proc> descendants(pid_t root) {
-  const auto ps = processes();
-  std::vector<Proc> out;
-  std::vector<pid_t> frontier{root};
-  while (!frontier.empty()) {
-    const pid_t p = frontier.back();
-    frontier.pop_back();
-    for (const auto& q : ps)
-      if (q.ppid == p) {
-        out.push_back(q);
-        frontier.push_back(q.pid);
-      }
-  }
-  return out;
-}
+using modloco::test::descendants;
 
 bool is_rank1(pid_t pid) {
   return slurp("/proc/" + std::to_string(pid) + "/environ").find("OMPI_COMM_WORLD_RANK=1") != std::string::npos;
@@ -145,17 +107,9 @@ TEST(MpiOptimise, AnEvaluationLostOnAWorkerRankIsNamedAndResumeFinishesTheRun) {
   std::vector<std::string> argv = {mpirun, "--allow-run-as-root", "--oversubscribe", "-np", "2", MODLOCO_CLI};
   std::istringstream words(kLongArgs + " --budget " + budget + " --out " + d.string());
   for (std::string w; words >> w;) argv.push_back(w);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
   const fs::path log = d.parent_path() / "lost.log";
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<char*> args;
-  for (auto& a : argv) args.push_back(a.data());
-  args.push_back(nullptr);
-  pid_t pid = -1;
-  ASSERT_EQ(posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = modloco::test::spawn_logged(argv, log);
+  ASSERT_GT(pid, 0);
   // an evaluation on rank 1: a modloco whose parent is rank 1's modloco, after the first step is recorded
   pid_t victim = -1;
   for (int i = 0; i < 6000 && victim < 0; ++i) {

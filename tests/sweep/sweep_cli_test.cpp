@@ -19,9 +19,9 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/cli_run.hpp"
 #include "modloco/sweep.hpp"
 
-extern char** environ;
 
 namespace fs = std::filesystem;
 
@@ -115,64 +115,6 @@ const fs::path& reference() {
     return d;
   }();
   return ref;
-}
-
-pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<char*> args;
-  args.reserve(argv.size() + 1);
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
-
-int wait_code(pid_t pid) {
-  int st = 0;
-  waitpid(pid, &st, 0);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-}
-
-struct Proc {
-  pid_t pid, ppid;
-  std::string comm;
-};
-
-std::vector<Proc> processes() {
-  std::vector<Proc> v;
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string n = e.path().filename().string();
-    if (n.find_first_not_of("0123456789") != std::string::npos) continue;
-    const std::string stat = slurp(e.path() / "stat");
-    const auto open = stat.find('('), close = stat.rfind(')');
-    if (open == std::string::npos || close == std::string::npos) continue;
-    Proc p{std::stoi(n), 0, stat.substr(open + 1, close - open - 1)};
-    std::istringstream rest(stat.substr(close + 2));
-    char state;
-    rest >> state >> p.ppid;
-    v.push_back(p);
-  }
-  return v;
-}
-
-std::vector<pid_t> descendants(pid_t root) {
-  const auto ps = processes();
-  std::vector<pid_t> out, frontier{root};
-  while (!frontier.empty()) {
-    const pid_t p = frontier.back();
-    frontier.pop_back();
-    for (const auto& q : ps)
-      if (q.ppid == p) {
-        out.push_back(q.pid);
-        frontier.push_back(q.pid);
-      }
-  }
-  return out;
 }
 
 std::string environ_of(pid_t pid) {
@@ -302,12 +244,12 @@ TEST(SweepCli, SigkillAtRandomMomentsThenResumeGivesTheSameOutputs) {
     if (done >= runs && kills > 0) break;
     const double left = full * static_cast<double>(runs - std::min(done, runs)) / static_cast<double>(runs);
     const double delay = std::uniform_real_distribution<double>(0.0, std::max(left, 0.05))(g);
-    const pid_t pid = spawn({MODLOCO_CLI, "sweep", "--config", kTiny, "--out", d.string(), "--jobs", "2"},
+    const pid_t pid = modloco::test::spawn_logged({MODLOCO_CLI, "sweep", "--config", kTiny, "--out", d.string(), "--jobs", "2"},
                             d.parent_path() / "killed.log");
     ASSERT_GT(pid, 0);
     std::this_thread::sleep_for(std::chrono::duration<double>(delay));
     const int sent = ::kill(pid, SIGKILL);
-    const int code = wait_code(pid);
+    const int code = modloco::test::wait_exit_code(pid);
     trace += " " + std::to_string(delay) + (code == 128 + SIGKILL ? "s:killed" : "s:finished");
     if (sent == 0 && code == 128 + SIGKILL) {
       ++kills;
@@ -333,19 +275,19 @@ TEST(SweepCli, ALostWorkerIsNamedAndTheRerunResumes) {
         "assembly.time = 20.0\nworld.arena_radius = 0.15\n");
   const fs::path d = scratch("lost");
   const pid_t pid =
-      spawn({MODLOCO_CLI, "sweep", "--config", cfg.string(), "--out", d.string(), "--jobs", "2"},
+      modloco::test::spawn_logged({MODLOCO_CLI, "sweep", "--config", cfg.string(), "--out", d.string(), "--jobs", "2"},
             d.parent_path() / "lost.log");
   ASSERT_GT(pid, 0);
   pid_t victim = -1;
   for (int i = 0; i < 2000 && victim < 0; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    const auto kids = descendants(pid);
-    if (kids.size() == 2) victim = kids.front();
+    const auto kids = modloco::test::descendants(pid);
+    if (kids.size() == 2) victim = kids.front().pid;
   }
   ASSERT_GT(victim, 0) << "no worker process appeared";
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(victim, SIGKILL), 0);
-  const int code = wait_code(pid);
+  const int code = modloco::test::wait_exit_code(pid);
   const std::string log = slurp(d.parent_path() / "lost.log");
   EXPECT_EQ(code, 1) << log;
   EXPECT_NE(log.find("lost on"), std::string::npos) << log;
@@ -370,7 +312,7 @@ TEST(SweepCli, ALostMpiWorkerIsNamed) {
         "[sweep]\ncommand = \"assemble\"\nseed = 3\nrepetitions = 2\n[base]\nassembly.modules = 5\n"
         "assembly.time = 20.0\nworld.arena_radius = 0.15\n");
   const fs::path d = scratch("mpilost");
-  const pid_t pid = spawn({mpirun, "--allow-run-as-root", "--oversubscribe", "-np", "2", MODLOCO_CLI, "sweep",
+  const pid_t pid = modloco::test::spawn_logged({mpirun, "--allow-run-as-root", "--oversubscribe", "-np", "2", MODLOCO_CLI, "sweep",
                            "--config", cfg.string(), "--out", d.string(), "--no-plot"},
                           d.parent_path() / "mpilost.log");
   ASSERT_GT(pid, 0);
@@ -378,18 +320,15 @@ TEST(SweepCli, ALostMpiWorkerIsNamed) {
   pid_t victim = -1;
   for (int i = 0; i < 3000 && victim < 0; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    const auto ps = processes();
-    for (pid_t p : descendants(pid))
-      for (const auto& q : ps)
-        if (q.pid == p && q.comm == "modloco" &&
-            environ_of(q.ppid).find("OMPI_COMM_WORLD_RANK=1") != std::string::npos &&
-            environ_of(p).find("OMPI_COMM_WORLD_RANK=1") != std::string::npos)
-          victim = p;
+    for (const auto& q : modloco::test::descendants(pid))
+      if (q.comm == "modloco" && environ_of(q.ppid).find("OMPI_COMM_WORLD_RANK=1") != std::string::npos &&
+          environ_of(q.pid).find("OMPI_COMM_WORLD_RANK=1") != std::string::npos)
+        victim = q.pid;
   }
   ASSERT_GT(victim, 0) << "no task process of rank 1 appeared";
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(victim, SIGKILL), 0);
-  const int code = wait_code(pid);
+  const int code = modloco::test::wait_exit_code(pid);
   const std::string log = slurp(d.parent_path() / "mpilost.log");
   EXPECT_NE(code, 0) << log;
   EXPECT_NE(log.find("lost on rank 1 "), std::string::npos) << log;
