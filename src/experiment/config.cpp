@@ -179,17 +179,25 @@ const std::vector<ParamInfo>& parameter_table() {
 void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::string& source) {
   enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
   int line = 1;
+  // A quote opens a string only where TOML lets a key or a value begin: first on a line, or after '=', '[', ',',
+  // '{' or '.' (spaces and tabs between). Elsewhere (inside a bare word or number, "7lo'co", "=0\"a") it is a
+  // syntax error that toml++ reports only after lexing the rest of the word, so the bytes after it stay "code"
+  // here and a non-ASCII byte among them is refused (fuzz finding, docs/hardening.md).
+  char before = '\n';  // the last byte of code that was not a space or a tab; '\n' at the start of a line
   auto run = [&](std::size_t i, char q) {  // quotes in a row from i
     std::size_t n = 0;
     while (i + n < text.size() && text[i + n] == q) ++n;
     return n;
   };
+  auto opens = [&] { return before == '\n' || before == '=' || before == '[' || before == ',' || before == '{' ||
+                            before == '.'; };
   const std::size_t bom = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;  // a UTF-8 byte order mark, as toml++ allows
   for (std::size_t i = bom; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
       if (in != In::ml_basic && in != In::ml_literal) in = In::code;  // a single-line string ends (or is broken)
+      if (in == In::code) before = '\n';
       continue;
     }
     switch (in) {
@@ -197,11 +205,12 @@ void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::
         if (static_cast<unsigned char>(c) >= 0x80)
           throw ConfigError(source, line, "", "non-ASCII character outside a string or a comment");
         if (c == '#') in = In::comment;
-        else if (c == '"' || c == '\'') {
+        else if ((c == '"' || c == '\'') && opens()) {
           const bool multi = run(i, c) >= 3;
           in = c == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
           if (multi) i += 2;
         }
+        if (c != ' ' && c != '\t') before = c;
         break;
       case In::basic:
         if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
