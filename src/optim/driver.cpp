@@ -36,7 +36,8 @@ namespace modloco::optim {
 namespace {
 
 using nlohmann::json;
-constexpr int kCheckpointVersion = 1;
+// version 2 added `pagmo_check`: the archive is read only when its hash matches (docs/hardening.md, finding 5)
+constexpr int kCheckpointVersion = 2;
 constexpr const char* kLogHeader = "step,evaluations,sim_seconds,best,current,temperature\n";
 constexpr std::uint64_t kStallSteps = 1000;
 
@@ -392,7 +393,8 @@ class Run {
                 {"sim_seconds", b.eval.sim_seconds},
                 {"at_evaluation", b.at_evaluation},
                 {"at_seconds", b.at_seconds}}},
-              {"pagmo", ss.str()}};
+              {"pagmo", ss.str()},
+              {"pagmo_check", hex(fnv1a(ss.str()))}};
     return j.dump(1) + "\n";
   }
 
@@ -405,6 +407,11 @@ class Run {
       if (j.at("version") != kCheckpointVersion)
         throw OutputDirError(source + ": checkpoint version " + j.at("version").dump() +
                                  ", this build reads " + std::to_string(kCheckpointVersion));
+      // Boost sizes a vector by the count it reads before it finds the elements missing, so a damaged count
+      // costs memory and time up to the count; the archive is read only if it is the text this program wrote
+      const std::string archive = j.at("pagmo").get<std::string>();
+      if (j.at("pagmo_check").get<std::string>() != hex(fnv1a(archive)))
+        damaged(source, "the pagmo archive does not match its check (the file was changed after it was written)");
       const json mine = identity();
       const json& theirs = j.at("identity");
       for (auto it = mine.begin(); it != mine.end(); ++it)
@@ -425,7 +432,7 @@ class Run {
       b.at_seconds = seconds_at(jb, "at_seconds", source);
       ledger_->restore(count_at(j, "evaluations", source), seconds_at(j, "sim_seconds", source), std::move(b),
                        count_at(j, "unused_prefetch", source));
-      std::istringstream ss(j.at("pagmo").get<std::string>());
+      std::istringstream ss(archive);
       boost::archive::text_iarchive ia(ss);
       pagmo::algorithm algo;
       ia >> algo;
