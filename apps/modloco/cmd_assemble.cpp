@@ -61,6 +61,10 @@ int run(const AssembleOptions& o) {
       std::cerr << "modloco: note: " << o.load << " was made with config " << hash << ", continuing with "
                 << config_hash(s) << "\n";
     world = std::make_unique<World>(s, st);
+    if (const std::string why = start_overlap_problem(*world); !why.empty()) {
+      std::cerr << "modloco: " << o.load << ": modules: " << why << "\n";
+      return kExitBadInput;
+    }
     until = st.time + s.assembly.time;  // --time is the extra duration when continuing
   } else {
     world = make_assembly_world(s);

@@ -44,6 +44,8 @@ struct WorldParams {
   int max_contacts = 4;             ///< contact points kept per colliding pair of geoms
   double explode_speed = 20;        ///< any body faster than this flags the run exploded (m/s)
   double explode_spin = 2000;       ///< any body spinning faster than this flags the run exploded (rad/s)
+  double max_start_depth = 0.002;   ///< a loaded world whose bodies overlap deeper than this is refused (m);
+                                    ///< resting contacts are far shallower (docs/hardening.md)
   double canonical_interval = 1;    ///< every this many seconds the world settles its state bits so that a world
                                     ///< saved then continues bit for bit (s); 0: never (docs/world-format.md)
   std::string model = "reference";  ///< "reference": the physics of docs/model.md; "fast": the cheaper model of

@@ -68,6 +68,16 @@ struct ContactStats {
   int solver_messages = 0;    ///< messages ODE's solver raised (e.g. "LCP internal error")
 };
 
+/// the deepest overlap of two bodies that are not docked (or of a body and the ground or wall), from a
+/// collision pass over a world's current poses without a step
+struct Overlap {
+  double depth = 0;   ///< penetration depth (m); 0 when nothing overlaps
+  int module = -1;    ///< the first body's module
+  Part part = Part::long_part;
+  int other = -1;     ///< the second body's module; -1 for the ground or the wall
+  Part other_part = Part::long_part;
+};
+
 class World {
  public:
   /// an empty arena; keeps a copy of the scenario
@@ -128,6 +138,9 @@ class World {
   const DockingStats& docking_stats() const;
   /// contacts found in the last step
   const ContactStats& contact_stats() const;
+  /// a collision pass over the current poses, nothing stepped or changed: bodies that start inside each other
+  /// (a world file whose modules overlap) are refused at load by it (world.max_start_depth)
+  Overlap deepest_overlap() const;
   /// solver messages since the world was made (counted, not printed)
   std::uint64_t solver_messages() const;
   bool exploded() const;
@@ -146,5 +159,9 @@ class World {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// empty when no two bodies of `w` overlap deeper than world.max_start_depth; else one sentence naming the bodies
+/// and the depth, for a loader's error message
+std::string start_overlap_problem(const World& w);
 
 }  // namespace modloco

@@ -45,6 +45,8 @@ void register_physics_params(ParamRegistry& r) {
         "speed that flags a run exploded");
   r.add("world.explode_spin", &S::world, &WorldParams::explode_spin, 1e-3, big, "rad/s",
         "spin that flags a run exploded");
+  r.add("world.max_start_depth", &S::world, &WorldParams::max_start_depth, 0, 1, "m",
+        "deepest overlap of bodies allowed when a world is loaded; deeper is refused");
   r.add("world.canonical_interval", &S::world, &WorldParams::canonical_interval, 0, big, "s",
         "interval at which the state is settled so that a world saved then continues bit for bit; 0 never");
   r.add("world.model", &S::world, &WorldParams::model, 0, 0, "",

@@ -8,6 +8,7 @@
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
 #include "modloco/group.hpp"
+#include "modloco/world.hpp"
 #include "modloco/world_file.hpp"
 
 namespace modloco::optim {
@@ -19,6 +20,8 @@ WorldState stood_group(const WorldState& w, const std::string& source, const Sce
   if (gs.empty()) throw ConfigError(source, 0, "modules", "the file holds no module");
   const WorldState g = stand_group(s.module, sub_world(w, gs.front()));
   if (!is_tree(g)) throw ConfigError(source, 0, "docks", "the group is not a tree (seed ch. 4 wires trees)");
+  if (const std::string why = start_overlap_problem(World(s, g)); !why.empty())
+    throw ConfigError(source, 0, "modules", why);
   return g;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdarg>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -431,6 +432,45 @@ struct World::Impl {
             if (overlap(aabb[2 * i + a].data(), aabb[2 * j + c].data())) collide(mods[i]->geom[a], mods[j]->geom[c]);
   }
 
+  // the deepest contact between every two geoms that may touch, from the current poses; no contact is made
+  Overlap deepest_overlap() {
+    Overlap best;
+    std::vector<dContactGeom> buf(static_cast<std::size_t>(std::max(8, sc.world.max_contacts)));
+    auto probe = [&](dGeomID a, dGeomID b) {
+      const auto* ta = static_cast<const GeomTag*>(dGeomGetData(a));
+      const auto* tb = static_cast<const GeomTag*>(dGeomGetData(b));
+      dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
+      if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;  // docked parts
+      // only pairs the simulation collides (wheels touch the ground alone: two modules' wheels may cross)
+      if (!(dGeomGetCategoryBits(a) & dGeomGetCollideBits(b)) && !(dGeomGetCategoryBits(b) & dGeomGetCollideBits(a)))
+        return;
+      const int n = dCollide(a, b, static_cast<int>(buf.size()), buf.data(), sizeof(dContactGeom));
+      for (int i = 0; i < n; ++i)
+        if (buf[i].depth > best.depth) best = {buf[i].depth, ta->module, ta->part, tb->module, tb->part};
+    };
+    std::vector<std::pair<dGeomID, std::array<dReal, 6>>> geoms;
+    for (const auto& mb : mods)
+      for (int k = 0; k < kParts; ++k)
+        if (mb->geom[k]) {
+          std::array<dReal, 6> b{};
+          dGeomGetAABB(mb->geom[k], b.data());
+          geoms.emplace_back(mb->geom[k], b);
+        }
+    std::vector<std::array<dReal, 6>> wall_box(wall.size());
+    for (std::size_t j = 0; j < wall.size(); ++j) dGeomGetAABB(wall[j], wall_box[j].data());
+    for (std::size_t i = 0; i < geoms.size(); ++i) {
+      probe(geoms[i].first, ground);
+      for (std::size_t j = 0; j < wall.size(); ++j)
+        if (overlap(geoms[i].second.data(), wall_box[j].data())) probe(geoms[i].first, wall[j]);
+      const int mi = static_cast<const GeomTag*>(dGeomGetData(geoms[i].first))->module;
+      for (std::size_t j = i + 1; j < geoms.size(); ++j)
+        if (static_cast<const GeomTag*>(dGeomGetData(geoms[j].first))->module != mi &&
+            overlap(geoms[i].second.data(), geoms[j].second.data()))
+          probe(geoms[i].first, geoms[j].first);
+    }
+    return best;
+  }
+
   void collide(dGeomID o1, dGeomID o2) {
     const auto* t1 = static_cast<const GeomTag*>(dGeomGetData(o1));
     const auto* t2 = static_cast<const GeomTag*>(dGeomGetData(o2));
@@ -686,6 +726,25 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
 }
 
 World::~World() = default;
+
+Overlap World::deepest_overlap() const { return impl_->deepest_overlap(); }
+
+std::string start_overlap_problem(const World& w) {
+  const Overlap o = w.deepest_overlap();
+  const double limit = w.scenario().world.max_start_depth;
+  if (!(o.depth > limit)) return {};
+  auto body = [](int m, Part p) {
+    static const char* names[] = {"long part", "short part", "left wheel", "right wheel"};
+    return "module " + std::to_string(m) + " (" + names[static_cast<int>(p)] + ")";
+  };
+  char depth[64];
+  std::snprintf(depth, sizeof depth, "%.3g mm", o.depth * 1000);
+  char lim[64];
+  std::snprintf(lim, sizeof lim, "%.3g mm", limit * 1000);
+  const std::string where = o.other < 0 ? "the ground or the wall" : body(o.other, o.other_part);
+  return body(o.module, o.part) + " starts inside " + where + ": overlap " + depth +
+         ", more than world.max_start_depth (" + lim + ")";
+}
 
 int World::add_module(double x, double y, double yaw, bool legs, Mode mode, std::uint64_t wander_seed) {
   impl_->given_q.clear();

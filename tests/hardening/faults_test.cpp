@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "cli/cli_run.hpp"
 
@@ -132,21 +133,39 @@ fs::path overlapping_world(const std::string& model) {
   return made / "overlap.json";
 }
 
-TEST(InjectedFaults, BodiesStartedInsideEachOtherAreResolvedOrFlagged) {
+TEST(InjectedFaults, BodiesStartedInsideEachOtherAreRefusedAtLoad) {
+  for (const std::string model : {"reference", "fast"}) {
+    // the settings that made the file, so that the refusal is the only line on stderr (no "made with config" note)
+    const std::string made = " --modules 6 --time 0.5 --seed 1 --no-plot --set world.arena_radius=0.2 --set world.model=" + model;
+    const fs::path file = overlapping_world(model);
+    // a collision pass before the first step, whatever the solver: refused before any physics runs
+    const fs::path o = scratch("overlap_refused");
+    expect_refused(run("assemble --load " + file.string() + made + " --out " + o.string(), o), "starts inside module", o);
+  }
+  // the resting contacts of a real group are shallower than the default bound, deeper than a tiny one: the
+  // groups of optimise and evaluate pass through the same check
+  const fs::path o = scratch("overlap_group");
+  expect_refused(run("optimise --group " + kGroup + " --algo random --budget 1s --set world.max_start_depth=1e-5 --out " +
+                         o.string(), o),
+                 "world.max_start_depth", o);
+}
+
+TEST(InjectedFaults, BodiesStartedInsideEachOtherWithTheCheckOffAreResolvedOrFlagged) {
+  const std::string off = " --set world.max_start_depth=1";
   const fs::path file = overlapping_world("reference");
   // the exact solver pushes them apart faster than world.explode_speed: flagged
   const fs::path hard = scratch("overlap_step");
-  expect_flagged_exploded(run("assemble --load " + file.string() + " --time 1 --no-plot --set world.solver=step --out " +
+  expect_flagged_exploded(run("assemble --load " + file.string() + off + " --time 1 --no-plot --set world.solver=step --out " +
                                   hard.string(), hard), hard);
   // quickstep with stiff contacts: flagged too
   const fs::path stiff = scratch("overlap_stiff");
-  expect_flagged_exploded(run("assemble --load " + file.string() +
+  expect_flagged_exploded(run("assemble --load " + file.string() + off +
                                   " --time 1 --no-plot --set world.erp=1 --set world.contact_erp=1 --out " + stiff.string(),
                               stiff), stiff);
   // quickstep with the default soft contacts, both models: either way, never a crash or a silent blow-up
   for (const std::string model : {"reference", "fast"}) {
     const fs::path soft = scratch("overlap_" + model);
-    expect_sane_or_flagged(run("assemble --load " + overlapping_world(model).string() +
+    expect_sane_or_flagged(run("assemble --load " + overlapping_world(model).string() + off +
                                    " --time 1 --no-plot --set world.model=" + model + " --out " + soft.string(), soft),
                            soft);
   }

@@ -249,8 +249,10 @@ TEST(OptimDriver, OneOrTwoWorkerProcessesGiveIdenticalFiles) {
     // checkpoints are compared without pagmo's archive; ours must match byte for byte
     json c1 = json::parse(slurp(d1 / "checkpoint")), c2 = json::parse(slurp(d2 / "checkpoint"));
     if (algo == "ga" || algo == "random") EXPECT_EQ(c1.at("pagmo"), c2.at("pagmo"));
-    c1.erase("pagmo");
-    c2.erase("pagmo");
+    for (const char* k : {"pagmo", "pagmo_check"}) {  // the check is the archive's hash
+      c1.erase(k);
+      c2.erase(k);
+    }
     EXPECT_EQ(c1, c2);
     if (!HasFailure()) {
       fs::remove_all(d1);
