@@ -9,3 +9,7 @@ target_compile_definitions(modloco_bench PRIVATE dDOUBLE MODLOCO_SOURCE_DIR="${P
 add_executable(modloco_validate_fast validate_fast.cpp)
 target_link_libraries(modloco_validate_fast PRIVATE modloco nlohmann_json::nlohmann_json)
 target_include_directories(modloco_validate_fast PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
+# why the phase encoding's genomes fail the network pre-test (docs/locomotion.md, "ga-phase")
+add_executable(modloco_phase_pretest phase_pretest.cpp)
+target_link_libraries(modloco_phase_pretest PRIVATE modloco)

@@ -194,6 +194,12 @@ int run_evaluate(const EvaluateOptions& o) {
   const LocomotionParams& L = s.locomotion;
   std::printf("distance %.6f\n", ev.distance);
   std::printf("fitness %.6f\n", ev.fitness);
+  if (ev.pretest_peak >= 0)
+    std::printf("check pretest_peak %.4f rad (max %.4f), amplitude growth %.2f times sqrt(E)\n", ev.pretest_peak,
+                s.module.joint_limit + L.saturation_margin, ev.pretest_growth);
+  if (ev.pretest_phase_error >= 0)
+    std::printf("info pretest_phase_error %.4f cycles (largest distance of an adaptive link from its target)\n",
+                ev.pretest_phase_error);
   std::printf("check rise %.4f m (max %.4f)\n", ev.max_rise, L.max_rise);
   std::printf("check vertical_speed %.4f m/s (max %.4f)\n", ev.max_vertical_speed, L.max_vertical_speed);
   std::printf("check airborne %.4f s (max %.4f)\n", ev.max_airborne, L.max_airborne);

@@ -71,7 +71,7 @@ struct Evaluation {
   double distance = 0;     ///< horizontal distance covered by the centre of mass over the evaluation (m)
   double fitness = 0;      ///< distance, or 0 when rejected
   bool rejected = false;
-  std::string reason;      ///< which check fired: "exploded", "diverged", "saturated", "airborne", ...
+  std::string reason;      ///< which check fired, then what it measured: "exploded: ...", "diverged", "saturated: ...", "airborne: ...", ...
   double sim_seconds = 0;  ///< simulated time this evaluation cost, re-evaluations included (s)
   // what the checks measured (for the report)
   double max_rise = 0;          ///< highest rise of the centre of mass above its settled height (m)
@@ -82,6 +82,11 @@ struct Evaluation {
   double max_dock_gap = 0;      ///< furthest a docked part moved from its docked pose relative to its partner (m)
   int solver_messages = 0;      ///< ODE solver messages during the run
   double half_step_distance = -1;  ///< distance at half the step, when that check ran (m)
+  // what the network pre-test measured (network and phase encodings; -1 when it did not run or not to the end)
+  double pretest_peak = -1;    ///< largest |x| of any oscillator over the pre-test's second half (rad)
+  double pretest_growth = -1;  ///< largest amplitude A_k / sqrt(E_k) over the pre-test's second half (1)
+  /// phase encoding: the largest |phase difference - target| of an adaptive link at the pre-test's end (cycles)
+  double pretest_phase_error = -1;
 };
 
 /// sees the physics of one evaluation (not that of the half-step re-run), for recording it: `begin` once the group's

@@ -179,6 +179,19 @@ class Drive {
     return o.amplitude * std::sin(2 * kPi * gait_.frequency * t + o.phase) + o.x_ref;
   }
   std::size_t size() const { return gait_.osc.size(); }
+  // network encodings: oscillator k's amplitude against the one its genes asked for, A_k / sqrt(E_k)
+  double growth(std::size_t k) const { return net_ ? net_->amplitude(k) / std::sqrt(gait_.osc[k].energy) : 1; }
+  // phase encoding: the largest distance of an adaptive link from its target phase difference (cycles)
+  double phase_error() const {
+    double worst = 0;
+    if (!net_) return worst;
+    for (std::size_t k = 0; k < net_->link_count(); ++k) {
+      const cpg::LinkState l = net_->link(k);
+      if (l.adaptive)
+        worst = std::max(worst, std::abs(cpg::wrap_cycles(net_->phase_difference(l.i, l.j) - l.target)));
+    }
+    return worst;
+  }
 
  private:
   const Gait& gait_;
@@ -219,7 +232,8 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   // the pre-test: Eq 3.5 networks alone
   if (gait.encoding != Encoding::harmonic && L.pretest_cycles > 0) {
     const auto n = static_cast<std::uint64_t>(std::llround(L.pretest_cycles / gait.frequency / dt));
-    double worst = 0;
+    double peak = 0, growth = 0;
+    std::size_t worst_osc = 0;
     for (std::uint64_t i = 0; i < n; ++i) {
       if (!drive.step()) {
         ev.rejected = true;
@@ -228,12 +242,26 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
         return ev;
       }
       if (2 * i >= n)
-        for (std::size_t k = 0; k < drive.size(); ++k) worst = std::max(worst, std::abs(drive.x(k)));
+        for (std::size_t k = 0; k < drive.size(); ++k) {
+          if (std::abs(drive.x(k)) > peak) {
+            peak = std::abs(drive.x(k));
+            worst_osc = k;
+          }
+          growth = std::max(growth, drive.growth(k));
+        }
     }
     ev.sim_seconds += static_cast<double>(n) * dt;
-    if (worst > limit + L.saturation_margin) {
+    ev.pretest_peak = peak;
+    ev.pretest_growth = growth;
+    if (gait.encoding == Encoding::phase) ev.pretest_phase_error = drive.phase_error();
+    if (ev.pretest_peak > limit + L.saturation_margin) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "saturated: oscillator %zu reached %.3f rad in the pre-test's second half (joint limit %.3f + "
+                    "locomotion.saturation_margin %.3f)",
+                    worst_osc, ev.pretest_peak, limit, L.saturation_margin);
       ev.rejected = true;
-      ev.reason = "saturated";
+      ev.reason = why;
       return ev;
     }
   }

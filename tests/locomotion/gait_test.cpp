@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "modloco/cpg/oscillator.hpp"
 #include "modloco/group.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/rng.hpp"
@@ -166,4 +167,39 @@ TEST(Locomotion, EvaluationIsDeterministic) {
     EXPECT_EQ(a.sim_seconds, b.sim_seconds) << to_string(e);
     EXPECT_GT(a.sim_seconds, 0) << to_string(e);
   }
+}
+
+// The seed's phase encoding (§4.1.2) asks every adaptive link for its own phase difference. On a chain the
+// oscillators form loops (a module's two oscillators with each of a neighbour's), so targets drawn independently
+// ask for loop sums that cannot all hold, and the network never locks (docs/locomotion.md, "ga-phase").
+TEST(Locomotion, PhaseTargetsLockWhenEveryLoopAddsUpAndNotWhenOneCannot) {
+  const int n = 4;
+  const WorldState g = chain_group(n);
+  const Wiring w = wire_group(n, g.docks);
+  Scenario s;  // the pre-test is what is looked at: as little physics after it as possible
+  s.locomotion.settle = 0;
+  s.locomotion.transition = 0;
+  s.locomotion.eval_time = 0.01;
+  // targets phi_ij = theta_i - theta_j for one phase theta per oscillator: every loop sums to zero
+  auto genome = [&](bool frustrate) {
+    std::vector<double> genes;
+    for (int m = 0; m < n; ++m) {
+      for (int o = 0; o < 2; ++o) genes.insert(genes.end(), {0.1, 0.5});  // sqrt(E) about 0.15 rad, x~ = 0
+      for (const auto& [i, j] : w.pairs) {
+        if (i / 2 != m) continue;
+        double phi = cpg::wrap_cycles(0.13 * i - 0.13 * j);
+        // module 1's own pair half a cycle off: the loops through it and module 0 no longer add up
+        if (frustrate && i == 2 && j == 3) phi = cpg::wrap_cycles(phi + 0.5);
+        genes.push_back(phi + 0.5);
+      }
+    }
+    return genes;
+  };
+  const Evaluation locked = evaluate_genes(s, g, Encoding::phase, genome(false));
+  ASSERT_GE(locked.pretest_phase_error, 0) << locked.reason;
+  EXPECT_LT(locked.pretest_phase_error, 0.05);
+  EXPECT_GE(locked.pretest_growth, 1);  // locking pumps energy in (docs/oscillators.md section 4)
+  EXPECT_LT(locked.pretest_peak, s.module.joint_limit + s.locomotion.saturation_margin);
+  const Evaluation frustrated = evaluate_genes(s, g, Encoding::phase, genome(true));
+  EXPECT_GT(frustrated.pretest_phase_error, 0.1);
 }
