@@ -7,19 +7,22 @@
 #
 # usage: bench/locomotion_race.sh run    [--modloco BIN] [--out DIR] [--budget 1h] [--seeds "1 2 3"]
 #                                        [--algos "sa ga ga-phase random cmaes"] [--procs 2] [--group FILE]
-#        bench/locomotion_race.sh report [--modloco BIN] [--out DIR] [--thresholds "0.5 1"]
+#        bench/locomotion_race.sh report [--modloco BIN] [--out DIR] [--thresholds "0.5 1"] [--horizon 20m]
 # `run` skips finished runs and resumes interrupted ones (stop it with SIGINT to the optimise processes and start it
 # again with the same arguments); CPU seconds (user + sys, all sessions) go to DIR/ALGO-sSEED.cpu; runs go two at a
-# time under `nice -n 10`, each with --jobs 1. `report` prints a Markdown table and writes DIR/report.md.
+# time under `nice -n 10`, each with --jobs 1. `report` prints a Markdown table and writes DIR/report.md;
+# --horizon reads every log only up to that simulated time (best and times to a distance), so that runs made
+# with different budgets are compared over the same time; the re-score is still of each run's final best.json.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 mode=${1:-}; shift || true
 modloco=$here/build/modloco out=runs/locomotion_race budget=1h seeds="1 2 3"
-algos="sa ga ga-phase random cmaes" procs=2 group=$here/data/groups/chain4.json thresholds="0.5 1"
+algos="sa ga ga-phase random cmaes" procs=2 group=$here/data/groups/chain4.json thresholds="0.5 1" horizon=""
 while [ $# -gt 0 ]; do
   case $1 in
     --modloco) modloco=$2 ;; --out) out=$2 ;; --budget) budget=$2 ;; --seeds) seeds=$2 ;;
     --algos) algos=$2 ;; --procs) procs=$2 ;; --group) group=$2 ;; --thresholds) thresholds=$2 ;;
+    --horizon) horizon=$2 ;;
     *) echo "locomotion_race.sh: unknown argument '$1' (see the usage line at the top)" >&2; exit 2 ;;
   esac
   shift 2
@@ -46,9 +49,14 @@ case $mode in
       xargs -P "$procs" -L 1 bash -c 'one_run "$0" "$1"'
     ;;
   report)
-    python3 - "$out" "$modloco" "$thresholds" <<'PY'
+    python3 - "$out" "$modloco" "$thresholds" "$horizon" <<'PY'
 import csv, glob, json, os, re, statistics, subprocess, sys
 out, modloco, thresholds = sys.argv[1], sys.argv[2], [float(t) for t in sys.argv[3].split()]
+def seconds(text):  # 600s, 90m, 5h, or plain seconds; as modloco optimise --budget reads them
+    m = re.fullmatch(r"([0-9.]+)([smh]?)", text.strip())
+    if not m: sys.exit("locomotion_race.sh: --horizon '%s' is not a time such as 20m" % text)
+    return float(m.group(1)) * {"": 1, "s": 1, "m": 60, "h": 3600}[m.group(2)]
+horizon = seconds(sys.argv[4]) if sys.argv[4] else float("inf")
 def fmt(s):
     return "%.0f min" % (s / 60) if s < 5400 else "%.1f h" % (s / 3600)
 runs = {}
@@ -56,7 +64,7 @@ for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
     if not os.path.isdir(d) or not os.path.exists(os.path.join(d, "best.json")): continue
     algo, seed = re.match(r"(.*)-s(\d+)$", os.path.basename(d)).groups()
     best = json.load(open(os.path.join(d, "best.json")))
-    rows = list(csv.DictReader(open(os.path.join(d, "log.csv"))))
+    rows = [r for r in csv.DictReader(open(os.path.join(d, "log.csv"))) if float(r["sim_seconds"]) <= horizon]
     reach = {}
     for t in thresholds:  # the first logged step whose best so far is at least t (a step's end, not the evaluation)
         reach[t] = next((float(r["sim_seconds"]) for r in rows if float(r["best"]) >= t), None)
@@ -66,10 +74,13 @@ for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
     # /usr/bin/time appends "user sys" per session (and a line of its own when the command failed or was killed)
     cpu = [float(x) for l in (open(d + ".cpu").read().splitlines() if os.path.exists(d + ".cpu") else [])
            if re.fullmatch(r"[0-9.]+ [0-9.]+", l.strip()) for x in l.split()]
-    runs.setdefault(algo, []).append(dict(seed=int(seed), best=best["fitness"], budget=best["sim_seconds"],
+    best_h = max((float(r["best"]) for r in rows), default=0.0)  # the best so far at the horizon
+    runs.setdefault(algo, []).append(dict(seed=int(seed), best=best["fitness"], best_h=best_h,
+        budget=min(best["sim_seconds"], horizon), total=best["sim_seconds"],
         evals=best["evaluations"], status=best["status"], reach=reach, rescored=rescored, code=ev.returncode,
         found=best["found_at"]["sim_seconds"], cpu=sum(cpu) if cpu else float("nan")))
-lines = ["| algorithm | seeds | simulated per run | best distance per seed (m / 20 s) | " +
+lines = (["Logs read up to %s of simulated time." % fmt(horizon)] if horizon != float("inf") else []) + [
+         "| algorithm | seeds | simulated per run | best distance per seed (m / 20 s) | " +
          " | ".join("to %g m: median (reached by)" % t for t in thresholds) + " | re-scored = logged | CPU per run |",
          "|---" * (6 + len(thresholds)) + "|"]
 for algo in ["sa", "ga", "ga-phase", "random", "cmaes"] + sorted(set(runs) - {"sa", "ga", "ga-phase", "random", "cmaes"}):
@@ -87,16 +98,17 @@ for algo in ["sa", "ga", "ga-phase", "random", "cmaes"] + sorted(set(runs) - {"s
     same = all(abs(r["rescored"] - r["best"]) <= 5e-7 for r in rs)
     lines.append("| `%s` | %s | %s | %s | %s | %s | %.0f s |" % (
         algo, ",".join(str(r["seed"]) for r in rs), fmt(statistics.median(r["budget"] for r in rs)),
-        ", ".join("%.3f" % r["best"] for r in rs), " | ".join(cells),
+        ", ".join("%.3f" % r["best_h"] for r in rs), " | ".join(cells),
         "yes" if same else "NO: " + ", ".join("%.6f vs %.6f" % (r["rescored"], r["best"]) for r in rs),
         statistics.median(r["cpu"] for r in rs)))
 text = "\n".join(lines) + "\n"
 print(text, end="")
-detail = ["", "| run | best (m) | found at | evaluations | status | evaluate exit |", "|---|---|---|---|---|---|"]
+detail = ["", "Each run's final best.json (not cut at the horizon):", "",
+          "| run | best (m) | found at | simulated | evaluations | status | evaluate exit |", "|---|---|---|---|---|---|---|"]
 for algo, rs in sorted(runs.items()):
     for r in sorted(rs, key=lambda r: r["seed"]):
-        detail.append("| %s seed %d | %.4f | %s | %d | %s | %d |" % (algo, r["seed"], r["best"], fmt(r["found"]),
-                                                                  r["evals"], r["status"], r["code"]))
+        detail.append("| %s seed %d | %.4f | %s | %s | %d | %s | %d |" % (
+            algo, r["seed"], r["best"], fmt(r["found"]), fmt(r["total"]), r["evals"], r["status"], r["code"]))
 print("\n".join(detail))
 open(os.path.join(out, "report.md"), "w").write(text + "\n".join(detail) + "\n")
 PY
