@@ -38,6 +38,12 @@ json typed_value(const std::string& key, const std::string& text) {
   return text;
 }
 
+// a field the writer wrote as a non-negative integer, or nothing: nlohmann turns a float into an integer type by
+// a plain cast, undefined beyond the type's range (fuzz finding 7, docs/hardening.md)
+std::optional<std::uint64_t> whole(const json& v) {
+  if (v.is_number_unsigned()) return v.get<std::uint64_t>();
+  return std::nullopt;
+}
 }  // namespace
 
 const std::vector<std::string>& sweep_metric_names(const std::string& command) {
@@ -118,12 +124,15 @@ std::optional<SweepRecord> decode_sweep_record(const SweepDesign& d, const std::
   }
   try {
     if (j.at("sweep").get<std::string>() != d.fingerprint) return no("from another sweep");
-    const auto run = j.at("run").get<std::uint64_t>();
+    const auto run_field = whole(j.at("run")), setting = whole(j.at("setting")),
+               repetition = whole(j.at("repetition")), seed = whole(j.at("seed"));
+    if (!run_field || !setting || !repetition || !seed)
+      return no("run, setting, repetition or seed is not a non-negative integer");
+    const std::uint64_t run = *run_field;
     if (run >= d.runs())
       return no("run " + std::to_string(run) + " beyond the sweep's " + std::to_string(d.runs()));
     const SweepRun r = sweep_run(d, run);
-    if (j.at("setting").get<std::size_t>() != r.setting || j.at("repetition").get<int>() != r.repetition ||
-        j.at("seed").get<std::uint64_t>() != r.seed ||
+    if (*setting != r.setting || *repetition != static_cast<std::uint64_t>(r.repetition) || *seed != r.seed ||
         j.at("config_hash").get<std::string>() != config_hash(r.scenario))
       return no("run " + std::to_string(run) +
                 " does not match the sweep's setting, repetition, seed or config");

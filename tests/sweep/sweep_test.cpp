@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 
 #include "modloco/config.hpp"
+#include "modloco/rng.hpp"
 
 using namespace modloco;
 
@@ -193,6 +195,32 @@ TEST(SweepRecord, RoundTripsAndEveryCutOrFlipIsDetected) {
   const SweepDesign d2 = parse_sweep(other, "other.toml");
   EXPECT_FALSE(decode_sweep_record(d2, line, &why));
   EXPECT_NE(why.find("another sweep"), std::string::npos) << why;
+}
+
+TEST(SweepRecord, ANumberFieldThatIsNotAWholeNumberIsRefusedEvenWithAValidCheck) {
+  const SweepDesign d = parse_sweep(kDoc, "doc.toml");
+  std::mt19937 g(5);
+  const std::string line = encode_sweep_record(d, sweep_run(d, 7), fake_output(g), "test pid 1");
+  // the line's text with one field replaced and its check recomputed, as a damaged-but-rechecked line would be
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string body = line.substr(0, line.rfind(",\"check\":\""));
+    const auto at = body.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    body.replace(at, from.size(), to);
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(modloco::fnv1a(body)));
+    return body + ",\"check\":\"" + hex + "\"}";
+  };
+  std::string why;
+  ASSERT_TRUE(decode_sweep_record(d, with("\"run\":7", "\"run\":7"), &why)) << why;  // the recheck itself is right
+  // a float beyond uint64 (the fuzzer's input: converting it was undefined behaviour), a float, a negative number
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"\"run\":7", "\"run\":4.07596e+19"},
+                                 {"\"run\":7", "\"run\":7.0"},
+                                 {"\"repetition\":", "\"repetition\":-1,\"x\":"},
+                                 {"\"seed\":", "\"seed\":1e300,\"x\":"}}) {
+    EXPECT_FALSE(decode_sweep_record(d, with(from, to), &why)) << to;
+    EXPECT_NE(why.find("not a non-negative integer"), std::string::npos) << to << ": " << why;
+  }
 }
 
 TEST(SweepAggregate, SameBytesWhateverTheOrderOfRecords) {
