@@ -2,7 +2,13 @@
 # Build the libFuzzer targets (clang, ASan + UBSan, MODLOCO_FUZZ=ON) and fuzz each loader for SECONDS.
 #
 #   fuzz/run.sh [SECONDS] [TARGET...]     default: 60 s each, every target
+#   fuzz/run.sh ci [TARGET...]            CI's run: a fixed number of inputs per target from a fixed seed
 #   targets: config world checkpoint trajectory sweep sweep_record
+#
+# A timed run explores differently every time (libFuzzer seeds itself from the clock), so it is for finding
+# bugs by hand. `ci` runs libFuzzer with -seed=1 and -runs=N (N per target below, about 20-40 s each on a
+# 2-core VM), starting from the committed corpora only: the same inputs every time, so CI passes or fails
+# on the code, not on luck (docs/hardening.md).
 #
 # Environment: BUILD (default build-fuzz), JOBS (fuzzing processes per target, default 1), NICE (default 0).
 # Each target reads its committed corpus (data/fuzz/<target>/seeds and regressions, never written) and keeps
@@ -14,6 +20,10 @@ cd "$(dirname "$0")/.."
 
 seconds=${1:-60}
 shift || true
+ci=0
+if [ "$seconds" = ci ]; then ci=1; fi
+declare -A ci_runs=([config]=60000 [world]=100000 [checkpoint]=8000 [trajectory]=200000 [sweep]=150000
+                    [sweep_record]=8000)
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(config world checkpoint trajectory sweep sweep_record)
 build=${BUILD:-build-fuzz}
@@ -34,8 +44,16 @@ for t in "${targets[@]}"; do
   work="$build/fuzz-corpus/$t"
   crashes="$build/fuzz-crashes/$t"
   mkdir -p "$work" "$crashes"
-  echo "== fuzz $t for ${seconds} s"
-  args=(-max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 -print_final_stats=1
+  if [ "$ci" = 1 ]; then
+    # a fresh working corpus, so that nothing found by an earlier run changes the inputs
+    rm -rf "$work" && mkdir -p "$work"
+    echo "== fuzz $t: ${ci_runs[$t]} inputs from seed 1"
+    limit=(-seed=1 -runs="${ci_runs[$t]}" -max_total_time=300)
+  else
+    echo "== fuzz $t for ${seconds} s"
+    limit=(-max_total_time="$seconds")
+  fi
+  args=("${limit[@]}" -timeout=25 -rss_limit_mb=2048 -print_final_stats=1
         -artifact_prefix="$crashes/" "$work" "data/fuzz/$t/seeds")
   # git keeps no empty folder, and libFuzzer stops at a corpus folder that is missing
   if [ -d "data/fuzz/$t/regressions" ]; then args+=("data/fuzz/$t/regressions"); fi
