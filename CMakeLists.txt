@@ -31,6 +31,11 @@ if(MODLOCO_SANITIZE OR MODLOCO_FUZZ)
   add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=undefined,float-cast-overflow
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+  # Eigen stops trusting malloc's alignment when it sees __SANITIZE_ADDRESS__ (GCC) and then frees through its own
+  # header byte, while Debian's libpagmo (built without ASan) allocated the same vectors (pagmo::cmaes) with plain
+  # malloc: ASan reports that free as a heap-buffer-overflow. ASan's malloc is 16-byte aligned on x86-64, as
+  # glibc's, so Eigen may keep trusting it and both sides agree again.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   if(MODLOCO_FUZZ)
     add_compile_options(-fsanitize=fuzzer-no-link)
   endif()
