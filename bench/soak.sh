@@ -118,8 +118,10 @@ report() {  # NAME WHAT OK-WORDS
   [ "${f[3]}" = flat ] || failed=1
 }
 
-json_field() {  # FILE KEY: a top-level scalar of a JSON file (keys sorted, one per line, as modloco writes)
-  grep -m1 "^ *\"$2\":" "$1" | sed -E 's/^ *"[^"]*": *//; s/,$//'
+json_field() {  # FILE KEY: a top-level scalar of a JSON file (one key per line, as modloco writes): of the lines
+  # with that key, the least indented (a nested object may hold the same key first, e.g. found_at.sim_seconds)
+  grep "^ *\"$2\":" "$1" | awk '{ match($0, /^ */); if (NR == 1 || RLENGTH < n) { n = RLENGTH; line = $0 } }
+                               END { print line }' | sed -E 's/^ *"[^"]*": *//; s/,$//'
 }
 
 model_list=()
