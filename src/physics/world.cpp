@@ -432,52 +432,46 @@ struct World::Impl {
             if (overlap(aabb[2 * i + a].data(), aabb[2 * j + c].data())) collide(mods[i]->geom[a], mods[j]->geom[c]);
   }
 
-  // the deepest contact between every two geoms that may touch, from the current poses; no contact is made
+  // the pairs collide() makes contacts for: not two environment geoms, not two parts of one module, not docked
+  static bool may_touch(dGeomID o1, dGeomID o2) {
+    const auto* t1 = static_cast<const GeomTag*>(dGeomGetData(o1));
+    const auto* t2 = static_cast<const GeomTag*>(dGeomGetData(o2));
+    if (t1->module < 0 && t2->module < 0) return false;
+    if (t1->module == t2->module) return false;  // parts of one module never collide with each other
+    dBodyID b1 = dGeomGetBody(o1), b2 = dGeomGetBody(o2);
+    return !(b1 && b2 && dAreConnectedExcluding(b1, b2, dJointTypeContact));  // docked parts
+  }
+
+  // the deepest contact of the pairs the simulation collides, from the current poses; no contact is made. ODE's
+  // own broad phase picks the pairs (bounding boxes, category and collide bits: two modules' wheels may cross),
+  // the fast model's environment space included, so this sees what the reference model's step would see.
   Overlap deepest_overlap() {
-    Overlap best;
-    std::vector<dContactGeom> buf(static_cast<std::size_t>(std::max(8, sc.world.max_contacts)));
-    auto probe = [&](dGeomID a, dGeomID b) {
+    struct Probe {
+      Overlap best;
+      std::vector<dContactGeom> buf;
+    } p;
+    p.buf.resize(static_cast<std::size_t>(std::max(8, sc.world.max_contacts)));
+    auto cb = [](void* data, dGeomID a, dGeomID b) {
+      auto& q = *static_cast<Probe*>(data);
+      if (!may_touch(a, b)) return;
+      const int n = dCollide(a, b, static_cast<int>(q.buf.size()), q.buf.data(), sizeof(dContactGeom));
       const auto* ta = static_cast<const GeomTag*>(dGeomGetData(a));
       const auto* tb = static_cast<const GeomTag*>(dGeomGetData(b));
-      dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
-      if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;  // docked parts
-      // only pairs the simulation collides (wheels touch the ground alone: two modules' wheels may cross)
-      if (!(dGeomGetCategoryBits(a) & dGeomGetCollideBits(b)) && !(dGeomGetCategoryBits(b) & dGeomGetCollideBits(a)))
-        return;
-      const int n = dCollide(a, b, static_cast<int>(buf.size()), buf.data(), sizeof(dContactGeom));
       for (int i = 0; i < n; ++i)
-        if (buf[i].depth > best.depth) best = {buf[i].depth, ta->module, ta->part, tb->module, tb->part};
+        if (q.buf[i].depth > q.best.depth) q.best = {q.buf[i].depth, ta->module, ta->part, tb->module, tb->part};
     };
-    std::vector<std::pair<dGeomID, std::array<dReal, 6>>> geoms;
-    for (const auto& mb : mods)
-      for (int k = 0; k < kParts; ++k)
-        if (mb->geom[k]) {
-          std::array<dReal, 6> b{};
-          dGeomGetAABB(mb->geom[k], b.data());
-          geoms.emplace_back(mb->geom[k], b);
-        }
-    std::vector<std::array<dReal, 6>> wall_box(wall.size());
-    for (std::size_t j = 0; j < wall.size(); ++j) dGeomGetAABB(wall[j], wall_box[j].data());
-    for (std::size_t i = 0; i < geoms.size(); ++i) {
-      probe(geoms[i].first, ground);
-      for (std::size_t j = 0; j < wall.size(); ++j)
-        if (overlap(geoms[i].second.data(), wall_box[j].data())) probe(geoms[i].first, wall[j]);
-      const int mi = static_cast<const GeomTag*>(dGeomGetData(geoms[i].first))->module;
-      for (std::size_t j = i + 1; j < geoms.size(); ++j)
-        if (static_cast<const GeomTag*>(dGeomGetData(geoms[j].first))->module != mi &&
-            overlap(geoms[i].second.data(), geoms[j].second.data()))
-          probe(geoms[i].first, geoms[j].first);
-    }
-    return best;
+    dSpaceCollide(space, &p, cb);
+    if (env_space) dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(env_space), &p, cb);
+    // the environment is reported as `other`
+    if (p.best.module < 0) std::swap(p.best.module, p.best.other), std::swap(p.best.part, p.best.other_part);
+    return p.best;
   }
 
   void collide(dGeomID o1, dGeomID o2) {
+    if (!may_touch(o1, o2)) return;
     const auto* t1 = static_cast<const GeomTag*>(dGeomGetData(o1));
     const auto* t2 = static_cast<const GeomTag*>(dGeomGetData(o2));
-    if (t1->module < 0 && t2->module < 0) return;
-    if (t1->module == t2->module) return;  // parts of one module never collide with each other
     dBodyID b1 = dGeomGetBody(o1), b2 = dGeomGetBody(o2);
-    if (b1 && b2 && dAreConnectedExcluding(b1, b2, dJointTypeContact)) return;  // docked parts
     const int n = dCollide(o1, o2, static_cast<int>(contact_buf.size()), &contact_buf[0].geom, sizeof(dContact));
     if (n <= 0) return;
     const bool wheel = t1->part >= Part::wheel_left || t2->part >= Part::wheel_left;
