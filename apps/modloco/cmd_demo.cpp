@@ -227,7 +227,7 @@ bool check_folder(const fs::path& out, const json& id, bool resume) {
   return true;
 }
 
-json checks_json(const Evaluation& ev, const LocomotionParams& L) {
+json checks_json(const Evaluation& ev, const LocomotionParams& L, double step) {
   json c = {
       {"rise", {{"value", ev.max_rise}, {"max", L.max_rise}, {"unit", "m"}}},
       {"vertical_speed", {{"value", ev.max_vertical_speed}, {"max", L.max_vertical_speed}, {"unit", "m/s"}}},
@@ -236,14 +236,12 @@ json checks_json(const Evaluation& ev, const LocomotionParams& L) {
       {"joint_excess", {{"value", ev.max_joint_excess}, {"max", L.max_joint_excess}, {"unit", "rad"}}},
       {"dock_shift", {{"value", ev.max_dock_gap}, {"max", L.max_dock_gap}, {"unit", "m"}}},
       {"solver_messages", {{"value", ev.solver_messages}, {"max", 0}}}};
-  if (ev.half_step_distance >= 0)
-    c["half_step"] = {
-        {"distance", ev.half_step_distance}, {"tolerance", L.half_step_tolerance}, {"unit", "m"}};
-  else
-    c["half_step"] = {{"distance", nullptr},
-                      {"note",
-                       "not run: distance at most locomotion.half_step_min, or "
-                       "rejected before"}};
+  json finer = json::array();
+  for (std::size_t k = 0; k < ev.finer_distances.size(); ++k)
+    finer.push_back({{"step", step / (2 << k)}, {"distance", ev.finer_distances[k]}, {"unit", "m"}});
+  c["finer_steps"] = {{"runs", finer}, {"tolerance", L.half_step_tolerance}};
+  if (ev.finer_distances.empty())
+    c["finer_steps"]["note"] = "not run: locomotion.step_checks 0, distance at most locomotion.half_step_min, or rejected before";
   return c;
 }
 
@@ -503,7 +501,7 @@ int run_demo(const DemoOptions& o) {
             {"fitness", ev.fitness},
             {"accepted", !ev.rejected},
             {"reason", ev.rejected ? ev.reason : ""},
-            {"checks", checks_json(ev, s.locomotion)},
+            {"checks", checks_json(ev, s.locomotion, s.world.step)},
             {"evaluation_sim_seconds", ev.sim_seconds},
             {"recorded_run_equals_best_json", same}};
     if (!same)

@@ -81,7 +81,9 @@ struct Evaluation {
   double max_joint_excess = 0;  ///< furthest any joint went beyond its limit (rad)
   double max_dock_gap = 0;      ///< furthest a docked part moved from its docked pose relative to its partner (m)
   int solver_messages = 0;      ///< ODE solver messages during the run
-  double half_step_distance = -1;  ///< distance at half the step, when that check ran (m)
+  /// distances of the finer-step re-runs that ran, at step/2, step/4, ... (m; 0 for a re-run that was itself
+  /// rejected); they stop at the first that differs from `distance` by more than half_step_tolerance
+  std::vector<double> finer_distances;
   // what the network pre-test measured (network and phase encodings; -1 when it did not run or not to the end)
   double pretest_peak = -1;    ///< largest |x| of any oscillator over the pre-test's second half (rad)
   double pretest_growth = -1;  ///< largest amplitude A_k / sqrt(E_k) over the pre-test's second half (1)
@@ -89,7 +91,7 @@ struct Evaluation {
   double pretest_phase_error = -1;
 };
 
-/// sees the physics of one evaluation (not that of the half-step re-run), for recording it: `begin` once the group's
+/// sees the physics of one evaluation (not that of the finer-step re-runs), for recording it: `begin` once the group's
 /// World exists, before its first step; `step` after every physics step; `end` before the World goes away. It
 /// must only read the world: an observed evaluation takes the very same steps as one without.
 struct GaitObserver {

@@ -149,8 +149,9 @@ struct LocomotionParams {
   double max_depth = 0.004;         ///< deepest contact penetration allowed (m)
   double max_joint_excess = 0.1;    ///< a joint may pass its limit by this much (rad)
   double max_dock_gap = 0.003;      ///< a docked part may move this far from its docked pose (m)
-  double half_step_tolerance = 0.3; ///< half-step re-run may differ by this share of the distance (1)
-  double half_step_min = 0.1;       ///< the half-step re-run is done for distances above this (m)
+  double half_step_tolerance = 0.3; ///< each finer-step re-run may differ by this share of the distance (1)
+  double half_step_min = 0.1;       ///< the finer-step re-runs are done for distances above this (m)
+  int step_checks = 2;              ///< re-runs at the step halved 1..this many times (h/2, h/4, ...); 0: none
 };
 
 /// every parameter of one scenario

@@ -32,9 +32,11 @@ void register_locomotion_params(ParamRegistry& r) {
         "largest excursion past a joint limit");
   r.add("locomotion.max_dock_gap", &S::locomotion, &L::max_dock_gap, 0, 1, "m", "largest shift of a docked part from its docked pose");
   r.add("locomotion.half_step_tolerance", &S::locomotion, &L::half_step_tolerance, 0, 10, "",
-        "allowed relative change of the distance at half the step");
+        "allowed relative change of the distance at each finer step");
   r.add("locomotion.half_step_min", &S::locomotion, &L::half_step_min, 0, 1e4, "m",
-        "distance above which the half-step re-run is done");
+        "distance above which the finer-step re-runs are done");
+  r.add("locomotion.step_checks", &S::locomotion, &L::step_checks, 0, 4, "",
+        "re-runs at the step halved 1..this many times");
 }
 
 }  // namespace modloco::detail

@@ -1,0 +1,82 @@
+// The step-dependence check of the honest fitness (docs/locomotion.md, "Honest fitness"), on two real gaits that
+// optimisers found for data/groups/chain4.json (data/gaits/README.md): a harmonic gait whose 1 ms distance is a
+// property of the step, and a network gait that keeps its distance at every finer step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "modloco/locomotion.hpp"
+#include "modloco/optim/gait_problem.hpp"
+
+using namespace modloco;
+
+namespace {
+const std::string kData = std::string(MODLOCO_SOURCE_DIR) + "/data/";
+
+struct SavedGait {
+  Encoding encoding;
+  std::vector<double> genes;
+  double fitness;  // what the optimiser logged
+};
+
+SavedGait load_gait(const std::string& name) {
+  std::ifstream in(kData + "gaits/" + name);
+  const auto j = nlohmann::json::parse(in);
+  return {parse_encoding(j.at("meta").at("encoding").get<std::string>()), j.at("genes").get<std::vector<double>>(),
+          j.at("fitness").get<double>()};
+}
+
+double change(double finer, double full) { return std::abs(finer - full) / full; }
+}  // namespace
+
+// random search, seed 3, found 0.833 m at 1 ms; 0.777 m at 0.5 ms passes the half-step check (-7 %), but at 0.25 ms
+// the gait covers 0.388 m: only the quarter-step re-run exposes it
+TEST(StepCheck, AGaitThatOnlyTheQuarterStepExposesIsRejected) {
+  const Scenario s;
+  ASSERT_EQ(s.locomotion.step_checks, 2);
+  const WorldState group = optim::load_gait_group(kData + "groups/chain4.json", s);
+  const SavedGait g = load_gait("chain4-step-artifact.json");
+  const Evaluation ev = evaluate_genes(s, group, g.encoding, g.genes);
+  EXPECT_DOUBLE_EQ(ev.distance, g.fitness);
+  ASSERT_EQ(ev.finer_distances.size(), 2u) << ev.reason;
+  EXPECT_LE(change(ev.finer_distances[0], ev.distance), s.locomotion.half_step_tolerance)
+      << "the half step alone would have passed it";
+  EXPECT_GT(change(ev.finer_distances[1], ev.distance), s.locomotion.half_step_tolerance);
+  EXPECT_TRUE(ev.rejected);
+  EXPECT_EQ(ev.fitness, 0);
+  EXPECT_EQ(ev.reason.rfind("step-dependent", 0), 0u) << ev.reason;
+  EXPECT_NE(ev.reason.find("0.00025"), std::string::npos) << ev.reason;
+  RecordProperty("reason", ev.reason);
+}
+
+// the GA, seed 3: a network gait of 1.03 m in 20 s that every check accepts, within 2 % at half and quarter step
+TEST(StepCheck, AnHonestOneMetreGaitKeepsItsDistanceAtEveryFinerStep) {
+  const Scenario s;
+  const WorldState group = optim::load_gait_group(kData + "groups/chain4.json", s);
+  const SavedGait g = load_gait("chain4-network-1m.json");
+  const Evaluation ev = evaluate_genes(s, group, g.encoding, g.genes);
+  EXPECT_FALSE(ev.rejected) << ev.reason;
+  EXPECT_DOUBLE_EQ(ev.fitness, g.fitness);
+  EXPECT_GT(ev.distance, 1.0);
+  ASSERT_EQ(ev.finer_distances.size(), 2u);
+  for (double d : ev.finer_distances) EXPECT_LT(change(d, ev.distance), 0.05) << d;
+}
+
+// the number of re-runs is a parameter: 0 turns the check off, and every re-run's simulated time is counted
+TEST(StepCheck, TheNumberOfFinerRunsFollowsTheParameterAndTheirTimeIsCounted) {
+  Scenario s;
+  s.locomotion.step_checks = 0;
+  const WorldState group = optim::load_gait_group(kData + "groups/chain4.json", s);
+  const SavedGait g = load_gait("chain4-step-artifact.json");
+  const Evaluation off = evaluate_genes(s, group, g.encoding, g.genes);
+  EXPECT_FALSE(off.rejected) << off.reason;
+  EXPECT_TRUE(off.finer_distances.empty());
+  s.locomotion.step_checks = 1;
+  const Evaluation half = evaluate_genes(s, group, g.encoding, g.genes);
+  EXPECT_FALSE(half.rejected) << half.reason;
+  ASSERT_EQ(half.finer_distances.size(), 1u);
+  EXPECT_DOUBLE_EQ(half.sim_seconds, 2 * off.sim_seconds);
+}
