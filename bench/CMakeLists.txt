@@ -13,3 +13,6 @@ target_include_directories(modloco_validate_fast PRIVATE ${PROJECT_SOURCE_DIR}/s
 # why the phase encoding's genomes fail the network pre-test (docs/locomotion.md, "ga-phase")
 add_executable(modloco_phase_pretest phase_pretest.cpp)
 target_link_libraries(modloco_phase_pretest PRIVATE modloco)
+# diagnostics of the fast model's docking bias (docs/performance.md, "Why the fast model docked more")
+add_executable(modloco_fastbias_probe fastbias_probe.cpp)
+target_link_libraries(modloco_fastbias_probe PRIVATE modloco nlohmann_json::nlohmann_json)

@@ -25,6 +25,7 @@
 #include "modloco/assembly.hpp"
 #include "modloco/config.hpp"
 #include "physics/fast_validation.hpp"
+#include "validation_settings.hpp"
 
 using namespace modloco;
 using json = nlohmann::json;
@@ -32,24 +33,8 @@ using stats::Comparison;
 
 namespace {
 
-struct Setting {
-  const char* name;
-  double d_max_cm, l_max_cm, delta_max_deg;
-};
-
-// points of the seed's Figs 2.1/2.2: its chosen setting, the tight and the loose corner, and the other d_max
-constexpr Setting kSettings[] = {
-    {"S1", 0.24, 0.4, 7},   // the seed's choice
-    {"S2", 0.24, 0.2, 4},   // tight: few docks
-    {"S3", 0.24, 1.0, 20},  // loose: many docks
-    {"S4", 0.5, 0.6, 15},   // the other d_max
-};
-
-const Setting* find_setting(const std::string& name) {
-  for (const Setting& s : kSettings)
-    if (name == s.name) return &s;
-  return nullptr;
-}
+using bench::find_setting;
+using bench::Setting;
 
 constexpr std::uint64_t kFastSeedBase = 1000000;
 const char* kMetrics[] = {"components", "mean_group_size", "connections_per_module"};
@@ -113,20 +98,7 @@ int run(int argc, char** argv) {
   for (long k = first; k < first + count; ++k) {
     const std::uint64_t seed = (model == "fast" ? kFastSeedBase : 0) + static_cast<std::uint64_t>(k) + 1;
     if (done.count(seed)) continue;
-    Scenario s;
-    s.world.model = model;
-    s.assembly.modules = modules;
-    s.assembly.time = time;
-    s.assembly.seed = seed;
-    s.dock.d_max_cm = st->d_max_cm;
-    s.dock.l_max_cm = st->l_max_cm;
-    s.dock.delta_max_deg = st->delta_max_deg;
-    for (const std::string& kv : sets) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) usage();
-      set_param(s, kv.substr(0, eq), kv.substr(eq + 1), "--set");
-    }
-    validate(s);
+    const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
     const std::clock_t c0 = std::clock();
     auto world = make_assembly_world(s);
     const AssemblyRun r = run_assembly(*world, s.assembly.time);

@@ -2,7 +2,8 @@
 # The fast model's validation (docs/performance.md): RUNS assemblies of 25 modules x 300 s per setting and model,
 # on JOBS processes, then the statistical comparison. Resumable: rerun the same command to finish what is missing.
 #   bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS=50] [JOBS=2]
-# environment: SETTINGS (default "S1 S2 S3 S4"), MODELS (default "reference fast"), TIME (300), MODULES (25)
+# environment: SETTINGS (default "S1 S2 S3 S4"), MODELS (default "reference fast"), TIME (300), MODULES (25),
+#   FIRST (0): the first run index, so that a new validation takes seeds no earlier one used (reference FIRST+1 ...)
 set -euo pipefail
 build=${1:?usage: bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS] [JOBS]}
 out=${2:?usage: bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS] [JOBS]}
@@ -14,7 +15,7 @@ bin="$build/bench/modloco_validate_fast"
 mkdir -p "$out"
 worker() {
   local w=$1
-  for ((k = 0; k < runs; ++k)); do
+  for ((k = ${FIRST:-0}; k < ${FIRST:-0} + runs; ++k)); do
     ((k % jobs == w)) || continue
     for s in $settings; do
       for m in $models; do

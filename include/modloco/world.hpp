@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "modloco/dock_graph.hpp"
@@ -141,6 +142,9 @@ class World {
   /// a collision pass over the current poses, nothing stepped or changed: bodies that start inside each other
   /// (a world file whose modules overlap) are refused at load by it (world.max_start_depth)
   Overlap deepest_overlap() const;
+  /// module pairs (lower id first) whose boxes touched in the last step, one entry per touching pair of parts;
+  /// parts joined by a dock are not tested and not listed. For diagnostics (bench/fastbias_probe.cpp).
+  const std::vector<std::pair<int, int>>& touching() const;
   /// solver messages since the world was made (counted, not printed)
   std::uint64_t solver_messages() const;
   bool exploded() const;

@@ -149,6 +149,7 @@ struct World::Impl {
   std::vector<Dock> docks;
   std::vector<dJointID> dock_joints;
   std::vector<Candidate> candidates;
+  std::vector<std::pair<int, int>> touching;  // module pairs whose boxes touched in the last step
   std::vector<dContact> contact_buf;
   DockingStats stats;
   ContactStats contact_stats;
@@ -510,7 +511,9 @@ struct World::Impl {
       dJointAttach(j, b1, b2);
       mean = mean + v3(c.geom.pos);
     }
-    if (env || wheel || !sc.dock.enabled) return;
+    if (env || wheel) return;
+    touching.emplace_back(std::min(t1->module, t2->module), std::max(t1->module, t2->module));
+    if (!sc.dock.enabled) return;
     Candidate k{t1->module, static_cast<int>(t1->part), t2->module, static_cast<int>(t2->part), (1.0 / n) * mean};
     if (k.m1 > k.m2) {
       std::swap(k.m1, k.m2);
@@ -671,6 +674,7 @@ struct World::Impl {
     if (exploded) return;
     given_q.clear();
     contact_stats = {};
+    touching.clear();
     for (auto& mb : mods) control(*mb);
     if (fast) collide_fast();
     else dSpaceCollide(space, this, &Impl::near_callback);
@@ -897,6 +901,7 @@ Vec3 World::centre_of_mass(const std::vector<int>& list) const {
 void World::face_world(int m, Face f, Vec3& c, Vec3& n) const { impl_->face_world(m, f, c, n); }
 const std::vector<Dock>& World::docks() const { return impl_->docks; }
 const ContactStats& World::contact_stats() const { return impl_->contact_stats; }
+const std::vector<std::pair<int, int>>& World::touching() const { return impl_->touching; }
 std::uint64_t World::solver_messages() const { return impl_->solver_messages; }
 
 const DockingStats& World::docking_stats() const { return impl_->stats; }

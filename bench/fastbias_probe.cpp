@@ -1,0 +1,337 @@
+// Why the fast model docked more than the reference (docs/performance.md, "Why the fast model docked more"):
+// runs one assembly and prints one JSON line of what separates the models besides the end metrics.
+//
+//   modloco_fastbias_probe --model reference|fast [--setting S1] [--seed 1] [--modules 25] [--time 60]
+//                          [--set key=value ...]
+//
+// Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair has not
+// touched for `kGap` of simulated time, so a contact that flickers on and off counts once in either model. Each
+// episode is classed by the pair at its start (both free wanderers, one in a group, both in different groups, both
+// in one group) and counted as docked when the pair docked during it. Speeds are taken from positions one second
+// apart (so they do not depend on the step), per module class over the whole second: free (wander mode, no dock),
+// docked and untouched (in a group none of whose members touched anything that second).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "modloco/assembly.hpp"
+#include "modloco/config.hpp"
+#include "modloco/rng.hpp"
+#include "validation_settings.hpp"
+
+using namespace modloco;
+using json = nlohmann::json;
+
+namespace {
+
+constexpr double kGap = 0.1;  // s without contact that ends a touch episode
+
+[[noreturn]] void usage() {
+  std::fprintf(stderr,
+               "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
+               "[--modules N] [--time T] [--set key=value ...]\n"
+               "       modloco_fastbias_probe --model M --encounters N [--first K] [--setting S] [--set ...]\n");
+  std::exit(2);
+}
+
+// group id of every module (the smallest module id in its component)
+std::vector<int> group_ids(int n, const std::vector<Dock>& docks) {
+  std::vector<int> parent(static_cast<std::size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Dock& d : docks) {
+    const int a = find(d.a.module), b = find(d.b.module);
+    parent[std::max(a, b)] = std::min(a, b);
+  }
+  for (int i = 0; i < n; ++i) parent[i] = find(i);
+  return parent;
+}
+
+double heading(const BodyState& b) {
+  const Vec3 x = rotate(b.pose.q, {1, 0, 0});
+  return std::atan2(x[1], x[0]);
+}
+
+struct Episode {
+  double start = 0, last = 0;
+  std::string kind;
+  bool docked = false;
+  double r = 0;        // distance of the pair's midpoint from the arena centre at the start (m)
+  double heading = 0;  // angle between the two modules' headings at the start (rad, 0 .. pi)
+  double dock_after = -1;  // time from the start to the dock (s); -1 when none
+};
+
+// mean and count of a running sum
+struct Mean {
+  double sum = 0, sum2 = 0;
+  long n = 0;
+  void add(double x) {
+    sum += x;
+    sum2 += x * x;
+    ++n;
+  }
+  json out() const {
+    return {{"n", n}, {"mean", n ? sum / n : 0.0}, {"rms", n ? std::sqrt(sum2 / n) : 0.0}};
+  }
+};
+
+// Paired encounters: two free wanderers set on a course to meet (B 5-10 cm from A, heading at A within
+// +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same encounter
+// index gives the same start in either model. One JSON line per encounter: touched, docked, touch duration (s).
+int encounters(const Scenario& s, long first, long count, bool trace) {
+  constexpr double kMaxTime = 4;
+  const std::clock_t c0 = std::clock();
+  for (long e = first; e < first + count; ++e) {
+    Rng rng(derive_seed(s.assembly.seed, static_cast<std::uint64_t>(e), "encounter"));
+    const double yaw_a = 2 * kPi * rng.uniform();
+    const double dist = 0.05 + 0.05 * rng.uniform(), bearing = 2 * kPi * rng.uniform();
+    const double bx = dist * std::cos(bearing), by = dist * std::sin(bearing);
+    const double yaw_b = std::atan2(-by, -bx) + (rng.uniform() - 0.5) * 2 * kPi / 3;
+    World w(s);
+    w.add_module(0, 0, yaw_a, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e, "encounter wander"));
+    w.add_module(bx, by, yaw_b, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
+    const double dt = w.scenario().world.step;
+    double first_touch = -1, last_touch = -1, dock_time = -1;
+    while (w.time() < kMaxTime - dt / 2 && !w.exploded()) {
+      const DockingStats before = w.docking_stats();
+      w.step();
+      if (trace && (first_touch >= 0 || !w.touching().empty()) && w.time() - first_touch < 0.3 + 1e-9) {
+        // one line a step from the first touch: refusals of this step and the pair's relative pose
+        const DockingStats& a = w.docking_stats();
+        const BodyState A = w.body(0, Part::long_part), B = w.body(1, Part::long_part);
+        const Vec3 rel = rotate(qconj(A.pose.q), B.pose.pos - A.pose.pos);
+        std::fprintf(stderr, "t %.3f touch %zu tested %llu face %llu d %llu l %llu delta %llu ok %llu  "
+                     "B in A: x %.4f y %.4f yaw %.2f deg  vA %.4f vB %.4f\n",
+                     w.time(), w.touching().size(), (unsigned long long)(a.tested - before.tested),
+                     (unsigned long long)(a.refused_face - before.refused_face),
+                     (unsigned long long)(a.refused_d - before.refused_d),
+                     (unsigned long long)(a.refused_l - before.refused_l),
+                     (unsigned long long)(a.refused_delta - before.refused_delta),
+                     (unsigned long long)(a.accepted - before.accepted), rel[0], rel[1],
+                     std::remainder(heading(B) - heading(A), 2 * kPi) * 180 / kPi, norm(A.linvel), norm(B.linvel));
+      }
+      if (!w.touching().empty()) {
+        if (first_touch < 0) first_touch = w.time();
+        last_touch = w.time();
+      }
+      if (dock_time < 0 && !w.docks().empty()) dock_time = w.docks().front().time;
+      if (first_touch >= 0 && w.time() - last_touch > kGap) break;
+    }
+    const json row = {{"model", s.world.model},
+                      {"encounter", e},
+                      {"step", w.scenario().world.step},
+                      {"touched", first_touch >= 0},
+                      {"docked", dock_time >= 0},
+                      {"dock_after", dock_time >= 0 ? dock_time - first_touch : -1.0},
+                      {"touch_s", first_touch >= 0 ? last_touch - first_touch + dt : 0.0},
+                      {"exploded", w.exploded()}};
+    std::printf("%s\n", row.dump().c_str());
+  }
+  std::fprintf(stderr, "cpu %.2f s\n", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string model, setting = "S1";
+  std::uint64_t seed = 1;
+  int modules = 25;
+  double time = 60;
+  std::vector<std::string> sets;
+  long encounter_count = 0, encounter_first = 0;
+  bool trace = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) usage();
+    const std::string v = argv[++i];
+    if (a == "--model") model = v;
+    else if (a == "--setting") setting = v;
+    else if (a == "--seed") seed = std::stoull(v);
+    else if (a == "--modules") modules = std::stoi(v);
+    else if (a == "--time") time = std::stod(v);
+    else if (a == "--set") sets.push_back(v);
+    else if (a == "--encounters") encounter_count = std::stol(v);
+    else if (a == "--first") encounter_first = std::stol(v);
+    else if (a == "--trace") trace = v == "1";
+    else usage();
+  }
+  const bench::Setting* st = bench::find_setting(setting);
+  if ((model != "reference" && model != "fast") || !st) usage();
+  const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
+  if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace);
+
+  const std::clock_t c0 = std::clock();
+  auto world = make_assembly_world(s);
+  const int n = world->module_count();
+  const double dt = world->scenario().world.step;
+  const auto per_second = static_cast<std::uint64_t>(std::llround(1.0 / dt));
+
+  std::vector<int> group = group_ids(n, world->docks());
+  std::size_t docks_seen = 0;
+  std::map<std::pair<int, int>, Episode> open;
+  std::map<std::string, std::pair<long, long>> episodes;  // kind -> (episodes, docked)
+  std::map<std::string, double> touch_time;               // kind -> pair-seconds in contact
+  std::vector<json> dock_list;
+  std::vector<char> touched(static_cast<std::size_t>(n), 0);    // this second
+  std::vector<char> was_free(static_cast<std::size_t>(n), 1);   // over this second
+  std::vector<BodyState> at_second(static_cast<std::size_t>(n));
+  for (int m = 0; m < n; ++m) at_second[m] = world->body(m, Part::long_part);
+  Mean free_speed, free_turn, group_speed, group_speed_untouched, group_turn_untouched, free_inst_speed;
+  std::vector<Mean> speed_by_minute;
+  // net drift of docked modules over 10 untouched seconds in a row
+  Mean group_drift_10s;
+  std::vector<int> quiet_seconds(static_cast<std::size_t>(n), 0);
+  std::vector<Vec3> quiet_from(static_cast<std::size_t>(n));
+
+  auto kind_of = [&](int a, int b) -> std::string {
+    const bool ga = group[a] != a || std::count(group.begin(), group.end(), a) > 1;
+    const bool gb = group[b] != b || std::count(group.begin(), group.end(), b) > 1;
+    if (ga && gb) return group[a] == group[b] ? "same" : "group_group";
+    if (ga || gb) return "free_group";
+    return "free_free";
+  };
+  json free_free = json::array();  // [duration s, docked, r m, heading rad, dock after s] per free-free episode
+  auto close = [&](const Episode& e) {
+    auto& c = episodes[e.kind];
+    ++c.first;
+    c.second += e.docked ? 1 : 0;
+    if (e.kind == "free_free") free_free.push_back({e.last - e.start + dt, e.docked, e.r, e.heading, e.dock_after});
+  };
+  auto start = [&](int a, int b, double t) {
+    const BodyState A = world->body(a, Part::long_part), B = world->body(b, Part::long_part);
+    const Vec3 mid = 0.5 * (A.pose.pos + B.pose.pos);
+    return Episode{t, t, kind_of(a, b), false, std::hypot(mid[0], mid[1]),
+                   std::abs(std::remainder(heading(A) - heading(B), 2 * kPi))};
+  };
+
+  const auto end_step = static_cast<std::uint64_t>(std::llround(time / dt));
+  while (world->steps() < end_step && !world->exploded()) {
+    world->step();
+    const double t = world->time();
+    // touches of this step (pairs listed once per touching part pair)
+    std::vector<std::pair<int, int>> pairs = world->touching();
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    for (const auto& p : pairs) {
+      auto it = open.find(p);
+      if (it == open.end()) it = open.emplace(p, start(p.first, p.second, t)).first;
+      it->second.last = t;
+      touch_time[it->second.kind] += dt;
+      touched[p.first] = touched[p.second] = 1;
+    }
+    // new docks: mark the episode of their pair, then regroup
+    if (world->docks().size() != docks_seen) {
+      for (std::size_t k = docks_seen; k < world->docks().size(); ++k) {
+        const Dock& d = world->docks()[k];
+        const std::pair<int, int> p{std::min(d.a.module, d.b.module), std::max(d.a.module, d.b.module)};
+        std::string kind = kind_of(p.first, p.second);
+        if (auto it = open.find(p); it != open.end()) {
+          it->second.docked = true;
+          it->second.dock_after = d.time - it->second.start;
+        }
+        dock_list.push_back({{"t", d.time}, {"kind", kind}});
+      }
+      docks_seen = world->docks().size();
+      group = group_ids(n, world->docks());
+    }
+    for (auto it = open.begin(); it != open.end();) {
+      if (t - it->second.last > kGap) {
+        close(it->second);
+        it = open.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (int m = 0; m < n; ++m)
+      if (world->mode(m) != Mode::wander) was_free[m] = 0;
+    if (world->steps() % per_second == 0) {
+      // a group counts as touched when any of its members touched anything this second
+      std::vector<char> group_touched(static_cast<std::size_t>(n), 0);
+      for (int m = 0; m < n; ++m)
+        if (touched[m]) group_touched[group[m]] = 1;
+      const auto minute = static_cast<std::size_t>(t / 60.0 - 1e-9);
+      if (speed_by_minute.size() <= minute) speed_by_minute.resize(minute + 1);
+      for (int m = 0; m < n; ++m) {
+        const BodyState b = world->body(m, Part::long_part);
+        const Vec3 dp = b.pose.pos - at_second[m].pose.pos;
+        const double v = std::hypot(dp[0], dp[1]);
+        double dh = heading(b) - heading(at_second[m]);
+        dh = std::remainder(dh, 2 * kPi);
+        const bool in_group = group[m] != m || std::count(group.begin(), group.end(), m) > 1;
+        if (was_free[m] && !in_group && !touched[m]) {
+          free_speed.add(v);
+          free_turn.add(std::abs(dh));
+          free_inst_speed.add(std::hypot(b.linvel[0], b.linvel[1]));
+        } else if (!in_group || world->mode(m) != Mode::external) {
+          quiet_seconds[m] = 0;
+        }
+        if (in_group && world->mode(m) == Mode::external) {
+          group_speed.add(v);
+          speed_by_minute[minute].add(v);
+          if (!group_touched[group[m]]) {
+            group_speed_untouched.add(v);
+            group_turn_untouched.add(std::abs(dh));
+            if (quiet_seconds[m]++ == 0) quiet_from[m] = at_second[m].pose.pos;
+            if (quiet_seconds[m] == 10) {
+              const Vec3 net = b.pose.pos - quiet_from[m];
+              group_drift_10s.add(std::hypot(net[0], net[1]) / 10);
+              quiet_seconds[m] = 0;
+            }
+          } else {
+            quiet_seconds[m] = 0;
+          }
+        }
+        at_second[m] = b;
+        touched[m] = 0;
+        was_free[m] = 1;
+      }
+    }
+  }
+  for (const auto& [p, e] : open) close(e);
+  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+
+  const DockingStats& ds = world->docking_stats();
+  json ep = json::object();
+  for (const auto& [k, c] : episodes) ep[k] = {{"episodes", c.first}, {"docked", c.second}, {"touch_s", touch_time[k]}};
+  json minutes = json::array();
+  for (const Mean& m : speed_by_minute) minutes.push_back(m.out());
+  const json row = {{"model", model},
+                    {"setting", setting},
+                    {"seed", seed},
+                    {"modules", modules},
+                    {"time", time},
+                    {"step", dt},
+                    {"docks", dock_list},
+                    {"episodes", ep},
+                    {"free_free", free_free},
+                    {"docking_tests",
+                     {{"tested", ds.tested},
+                      {"accepted", ds.accepted},
+                      {"refused_face", ds.refused_face},
+                      {"refused_d", ds.refused_d},
+                      {"refused_l", ds.refused_l},
+                      {"refused_delta", ds.refused_delta}}},
+                    {"free_speed_1s", free_speed.out()},
+                    {"free_speed_inst", free_inst_speed.out()},
+                    {"free_turn_1s", free_turn.out()},
+                    {"group_speed_1s", group_speed.out()},
+                    {"group_speed_untouched_1s", group_speed_untouched.out()},
+                    {"group_turn_untouched_1s", group_turn_untouched.out()},
+                    {"group_drift_untouched_10s", group_drift_10s.out()},
+                    {"group_speed_by_minute", minutes},
+                    {"exploded", world->exploded()},
+                    {"cpu_s", cpu}};
+  std::printf("%s\n", row.dump().c_str());
+  return 0;
+}
