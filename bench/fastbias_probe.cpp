@@ -4,12 +4,13 @@
 //   modloco_fastbias_probe --model reference|fast [--setting S1] [--seed 1] [--modules 25] [--time 60]
 //                          [--set key=value ...]
 //
-// Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair has not
-// touched for `kGap` of simulated time, so a contact that flickers on and off counts once in either model. Each
-// episode is classed by the pair at its start (both free wanderers, one in a group, both in different groups, both
-// in one group) and counted as docked when the pair docked during it. Speeds are taken from positions one second
-// apart (so they do not depend on the step), per module class over the whole second: free (wander mode, no dock),
-// docked and untouched (in a group none of whose members touched anything that second).
+// Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair
+// has not touched for `kGap` of simulated time, so a contact that flickers on and off counts once in either
+// model. Each episode is classed by the pair at its start (both free wanderers, one in a group, both in
+// different groups, both in one group) and counted as docked when the pair docked during it. Speeds are taken
+// from positions one second apart (so they do not depend on the step), per module class over the whole
+// second: free (wander mode, no dock), docked and untouched (in a group none of whose members touched
+// anything that second).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -34,10 +35,11 @@ namespace {
 constexpr double kGap = 0.1;  // s without contact that ends a touch episode
 
 [[noreturn]] void usage() {
-  std::fprintf(stderr,
-               "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
-               "[--modules N] [--time T] [--set key=value ...]\n"
-               "       modloco_fastbias_probe --model M --encounters N [--first K] [--setting S] [--set ...]\n");
+  std::fprintf(
+      stderr,
+      "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
+      "[--modules N] [--time T] [--set key=value ...]\n"
+      "       modloco_fastbias_probe --model M --encounters N [--first K] [--setting S] [--set ...]\n");
   std::exit(2);
 }
 
@@ -66,8 +68,8 @@ struct Episode {
   double start = 0, last = 0;
   std::string kind;
   bool docked = false;
-  double r = 0;        // distance of the pair's midpoint from the arena centre at the start (m)
-  double heading = 0;  // angle between the two modules' headings at the start (rad, 0 .. pi)
+  double r = 0;            // distance of the pair's midpoint from the arena centre at the start (m)
+  double heading = 0;      // angle between the two modules' headings at the start (rad, 0 .. pi)
   double dock_after = -1;  // time from the start to the dock (s); -1 when none
 };
 
@@ -80,14 +82,13 @@ struct Mean {
     sum2 += x * x;
     ++n;
   }
-  json out() const {
-    return {{"n", n}, {"mean", n ? sum / n : 0.0}, {"rms", n ? std::sqrt(sum2 / n) : 0.0}};
-  }
+  json out() const { return {{"n", n}, {"mean", n ? sum / n : 0.0}, {"rms", n ? std::sqrt(sum2 / n) : 0.0}}; }
 };
 
 // Paired encounters: two free wanderers set on a course to meet (B 5-10 cm from A, heading at A within
-// +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same encounter
-// index gives the same start in either model. One JSON line per encounter: touched, docked, touch duration (s).
+// +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same
+// encounter index gives the same start in either model. One JSON line per encounter: touched, docked, touch
+// duration (s).
 int encounters(const Scenario& s, long first, long count, bool trace) {
   constexpr double kMaxTime = 4;
   const std::clock_t c0 = std::clock();
@@ -99,7 +100,8 @@ int encounters(const Scenario& s, long first, long count, bool trace) {
     const double yaw_b = std::atan2(-by, -bx) + (rng.uniform() - 0.5) * 2 * kPi / 3;
     World w(s);
     w.add_module(0, 0, yaw_a, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e, "encounter wander"));
-    w.add_module(bx, by, yaw_b, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
+    w.add_module(bx, by, yaw_b, true, Mode::wander,
+                 derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
     const double dt = w.scenario().world.step;
     double first_touch = -1, last_touch = -1, dock_time = -1;
     while (w.time() < kMaxTime - dt / 2 && !w.exploded()) {
@@ -110,7 +112,8 @@ int encounters(const Scenario& s, long first, long count, bool trace) {
         const DockingStats& a = w.docking_stats();
         const BodyState A = w.body(0, Part::long_part), B = w.body(1, Part::long_part);
         const Vec3 rel = rotate(qconj(A.pose.q), B.pose.pos - A.pose.pos);
-        std::fprintf(stderr, "t %.3f touch %zu tested %llu face %llu d %llu l %llu delta %llu ok %llu  "
+        std::fprintf(stderr,
+                     "t %.3f touch %zu tested %llu face %llu d %llu l %llu delta %llu ok %llu  "
                      "B in A: x %.4f y %.4f yaw %.2f deg  vA %.4f vB %.4f\n",
                      w.time(), w.touching().size(), (unsigned long long)(a.tested - before.tested),
                      (unsigned long long)(a.refused_face - before.refused_face),
@@ -118,7 +121,8 @@ int encounters(const Scenario& s, long first, long count, bool trace) {
                      (unsigned long long)(a.refused_l - before.refused_l),
                      (unsigned long long)(a.refused_delta - before.refused_delta),
                      (unsigned long long)(a.accepted - before.accepted), rel[0], rel[1],
-                     std::remainder(heading(B) - heading(A), 2 * kPi) * 180 / kPi, norm(A.linvel), norm(B.linvel));
+                     std::remainder(heading(B) - heading(A), 2 * kPi) * 180 / kPi, norm(A.linvel),
+                     norm(B.linvel));
       }
       if (!w.touching().empty()) {
         if (first_touch < 0) first_touch = w.time();
@@ -155,16 +159,26 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (i + 1 >= argc) usage();
     const std::string v = argv[++i];
-    if (a == "--model") model = v;
-    else if (a == "--setting") setting = v;
-    else if (a == "--seed") seed = std::stoull(v);
-    else if (a == "--modules") modules = std::stoi(v);
-    else if (a == "--time") time = std::stod(v);
-    else if (a == "--set") sets.push_back(v);
-    else if (a == "--encounters") encounter_count = std::stol(v);
-    else if (a == "--first") encounter_first = std::stol(v);
-    else if (a == "--trace") trace = v == "1";
-    else usage();
+    if (a == "--model")
+      model = v;
+    else if (a == "--setting")
+      setting = v;
+    else if (a == "--seed")
+      seed = std::stoull(v);
+    else if (a == "--modules")
+      modules = std::stoi(v);
+    else if (a == "--time")
+      time = std::stod(v);
+    else if (a == "--set")
+      sets.push_back(v);
+    else if (a == "--encounters")
+      encounter_count = std::stol(v);
+    else if (a == "--first")
+      encounter_first = std::stol(v);
+    else if (a == "--trace")
+      trace = v == "1";
+    else
+      usage();
   }
   const bench::Setting* st = bench::find_setting(setting);
   if ((model != "reference" && model != "fast") || !st) usage();
@@ -183,8 +197,8 @@ int main(int argc, char** argv) {
   std::map<std::string, std::pair<long, long>> episodes;  // kind -> (episodes, docked)
   std::map<std::string, double> touch_time;               // kind -> pair-seconds in contact
   std::vector<json> dock_list;
-  std::vector<char> touched(static_cast<std::size_t>(n), 0);    // this second
-  std::vector<char> was_free(static_cast<std::size_t>(n), 1);   // over this second
+  std::vector<char> touched(static_cast<std::size_t>(n), 0);   // this second
+  std::vector<char> was_free(static_cast<std::size_t>(n), 1);  // over this second
   std::vector<BodyState> at_second(static_cast<std::size_t>(n));
   for (int m = 0; m < n; ++m) at_second[m] = world->body(m, Part::long_part);
   Mean free_speed, free_turn, group_speed, group_speed_untouched, group_turn_untouched, free_inst_speed;
@@ -201,17 +215,23 @@ int main(int argc, char** argv) {
     if (ga || gb) return "free_group";
     return "free_free";
   };
-  json free_free = json::array();  // [duration s, docked, r m, heading rad, dock after s] per free-free episode
+  json free_free =
+      json::array();  // [duration s, docked, r m, heading rad, dock after s] per free-free episode
   auto close = [&](const Episode& e) {
     auto& c = episodes[e.kind];
     ++c.first;
     c.second += e.docked ? 1 : 0;
-    if (e.kind == "free_free") free_free.push_back({e.last - e.start + dt, e.docked, e.r, e.heading, e.dock_after});
+    if (e.kind == "free_free")
+      free_free.push_back({e.last - e.start + dt, e.docked, e.r, e.heading, e.dock_after});
   };
   auto start = [&](int a, int b, double t) {
     const BodyState A = world->body(a, Part::long_part), B = world->body(b, Part::long_part);
     const Vec3 mid = 0.5 * (A.pose.pos + B.pose.pos);
-    return Episode{t, t, kind_of(a, b), false, std::hypot(mid[0], mid[1]),
+    return Episode{t,
+                   t,
+                   kind_of(a, b),
+                   false,
+                   std::hypot(mid[0], mid[1]),
                    std::abs(std::remainder(heading(A) - heading(B), 2 * kPi))};
   };
 
@@ -303,7 +323,8 @@ int main(int argc, char** argv) {
 
   const DockingStats& ds = world->docking_stats();
   json ep = json::object();
-  for (const auto& [k, c] : episodes) ep[k] = {{"episodes", c.first}, {"docked", c.second}, {"touch_s", touch_time[k]}};
+  for (const auto& [k, c] : episodes)
+    ep[k] = {{"episodes", c.first}, {"docked", c.second}, {"touch_s", touch_time[k]}};
   json minutes = json::array();
   for (const Mean& m : speed_by_minute) minutes.push_back(m.out());
   const json row = {{"model", model},

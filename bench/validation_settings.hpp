@@ -1,6 +1,6 @@
 #pragma once
-// The docking settings of the fast model's validation (docs/performance.md) and the scenario of one of its runs,
-// shared by bench/validate_fast.cpp and bench/fastbias_probe.cpp.
+// The docking settings of the fast model's validation (docs/performance.md) and the scenario of one of its
+// runs, shared by bench/validate_fast.cpp and bench/fastbias_probe.cpp.
 #include <cstdint>
 #include <stdexcept>
 #include <string>
