@@ -57,6 +57,8 @@ void register_physics_params(ParamRegistry& r) {
         "quickstep iterations of the fast model");
   r.add("world.fast_max_contacts", &S::world, &WorldParams::fast_max_contacts, 1, 64, "",
         "contact points per geom pair in the fast model");
+  r.add("world.fast_box_contacts_scaled", &S::world, &WorldParams::fast_box_contacts_scaled, 0, 1, "",
+        "fast model: module-module contacts keep the reference's spring and damper at the fast step");
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

@@ -115,6 +115,15 @@ struct Candidate {
 
 }  // namespace
 
+// ODE's ERP and CFM act per step: a contact with (erp, cfm) at step h is a spring kp = erp / (h cfm) and a damper
+// kd = (1 - erp) / cfm. The (erp, cfm) that give the same spring and damper at step h2 (docs/performance.md, "Why
+// the fast model docked more"); a rigid contact (cfm 0) is left as it is.
+static std::pair<double, double> same_spring_at(double erp, double cfm, double h, double h2) {
+  if (cfm <= 0 || h == h2) return {erp, cfm};
+  const double kp = erp / (h * cfm), kd = (1 - erp) / cfm;
+  return {h2 * kp / (h2 * kp + kd), 1 / (h2 * kp + kd)};
+}
+
 // the scenario a world runs: the fast model with quickstep takes its own step and iteration count (docs/model.md)
 static Scenario effective_scenario(const Scenario& s) {
   if (s.world.model != "reference" && s.world.model != "fast")
@@ -135,6 +144,7 @@ static Scenario effective_scenario(const Scenario& s) {
 struct World::Impl {
   Scenario sc;
   bool fast = false;         // world.model == "fast"
+  double box_erp = 0, box_cfm = 0;  // ERP and CFM of contacts between two modules' boxes
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
@@ -165,6 +175,9 @@ struct World::Impl {
   std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
   explicit Impl(const Scenario& s) : sc(effective_scenario(s)), fast(sc.world.model == "fast") {
+    std::tie(box_erp, box_cfm) = std::pair{sc.world.contact_erp, sc.world.contact_cfm};
+    if (fast && sc.world.fast_box_contacts_scaled)
+      std::tie(box_erp, box_cfm) = same_spring_at(s.world.contact_erp, s.world.contact_cfm, s.world.step, sc.world.step);
     ode_init_once();
     world = dWorldCreate();
     space = dHashSpaceCreate(nullptr);
@@ -496,8 +509,9 @@ struct World::Impl {
       contact_stats.max_depth = std::max(contact_stats.max_depth, static_cast<double>(c.geom.depth));
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
       c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
-      c.surface.soft_erp = sc.world.contact_erp;
-      c.surface.soft_cfm = sc.world.contact_cfm;
+      // two modules' boxes: the contact that decides docking, kept as stiff as the reference's (box_erp/cfm)
+      c.surface.soft_erp = env || wheel ? sc.world.contact_erp : box_erp;
+      c.surface.soft_cfm = env || wheel ? sc.world.contact_cfm : box_cfm;
       if (driven) {
         // in the friction directions ODE picks itself (dPlaneSpace, as for the reference's wheel contacts), so
         // the friction pyramid lies as it does there

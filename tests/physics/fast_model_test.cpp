@@ -198,6 +198,45 @@ TEST_P(BothModels, MotorReachesItsTargetAndPassiveJointIsFree) {
   EXPECT_FALSE(w.exploded());
 }
 
+// Why the fast model docked more (docs/performance.md): ODE's ERP and CFM act per step, so at 10 ms the
+// reference's contact_erp 0.2 and contact_cfm 1e-5 make a contact spring ten times softer with the same damper,
+// and an overlap of two boxes relaxes over about 4 steps (kd / kp = 40 ms) instead of 4 ms. Two legless modules
+// set 1 mm into each other (box against box, docking off): the overlap left after 30 ms. With the contacts
+// scaled (world.fast_box_contacts_scaled, the default) it is gone as in the reference; without, most of it is left.
+namespace {
+double overlap_left_after(const std::string& model, bool scaled, double t) {
+  Scenario s = quiet(model);
+  s.dock.enabled = false;
+  s.world.fast_box_contacts_scaled = scaled;
+  World w(s);
+  const ModuleParams& m = s.module;
+  const double overlap = 0.001;
+  // b behind a, same heading: b's long_rear face 1 mm inside a's short_front face
+  const double xb = m.long_length / 2 + m.short_length + m.long_length / 2 - overlap;
+  w.add_module(0, 0, 0, false, Mode::external);
+  w.add_module(xb, 0, 0, false, Mode::external);
+  w.advance_to(t);
+  const double front_a = w.body(0, Part::short_part).pose.pos[0] + m.short_length / 2;
+  const double rear_b = w.body(1, Part::long_part).pose.pos[0] - m.long_length / 2;
+  EXPECT_FALSE(w.exploded());
+  return std::max(0.0, front_a - rear_b) / overlap;
+}
+}  // namespace
+
+TEST(FastModel, BoxOverlapRelaxesAsFastAsInTheReference) {
+  const double ref = overlap_left_after("reference", true, 0.03);
+  const double scaled = overlap_left_after("fast", true, 0.03);
+  const double plain = overlap_left_after("fast", false, 0.03);
+  RecordProperty("overlap_left_reference", std::to_string(ref));
+  RecordProperty("overlap_left_fast_scaled", std::to_string(scaled));
+  RecordProperty("overlap_left_fast_plain", std::to_string(plain));
+  // reference: 0.8 of the overlap is left after each 1 ms step (ERP 0.2), fast scaled: 0.29 after each 10 ms step
+  // (ERP 0.71); plain: 0.8 after each 10 ms step, about half after 30 ms
+  EXPECT_LT(ref, 0.05);
+  EXPECT_LT(scaled, 0.05);
+  EXPECT_GT(plain, 0.3);
+}
+
 // The fast model's known limit (docs/model.md): under quickstep at its 10 ms step a legless module lying on
 // the ground is not quite at rest; its passive joint wanders by a few hundredths of a radian (measured up to
 // 0.05 rad in 2 s; the reference: below 0.001). Wandering modules ride on their wheels and are not concerned.
