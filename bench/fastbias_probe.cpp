@@ -35,11 +35,11 @@ namespace {
 constexpr double kGap = 0.1;  // s without contact that ends a touch episode
 
 [[noreturn]] void usage() {
-  std::fprintf(
-      stderr,
-      "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
-      "[--modules N] [--time T] [--set key=value ...]\n"
-      "       modloco_fastbias_probe --model M --encounters N [--first K] [--setting S] [--set ...]\n");
+  std::fprintf(stderr,
+               "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
+               "[--modules N] [--time T] [--set key=value ...]\n"
+               "       modloco_fastbias_probe --model M --encounters N [--first K] [--group 1] [--setting S] "
+               "[--set ...]\n");
   std::exit(2);
 }
 
@@ -87,9 +87,10 @@ struct Mean {
 
 // Paired encounters: two free wanderers set on a course to meet (B 5-10 cm from A, heading at A within
 // +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same
-// encounter index gives the same start in either model. One JSON line per encounter: touched, docked, touch
-// duration (s).
-int encounters(const Scenario& s, long first, long count, bool trace) {
+// encounter index gives the same start in either model. With `group`, B is a docked, stopped pair instead
+// (B's short front holding C's long rear) and only A's touches count. One JSON line per encounter: touched,
+// docked, touch duration (s).
+int encounters(const Scenario& s, long first, long count, bool trace, bool group) {
   constexpr double kMaxTime = 4;
   const std::clock_t c0 = std::clock();
   for (long e = first; e < first + count; ++e) {
@@ -102,6 +103,15 @@ int encounters(const Scenario& s, long first, long count, bool trace) {
     w.add_module(0, 0, yaw_a, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e, "encounter wander"));
     w.add_module(bx, by, yaw_b, true, Mode::wander,
                  derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
+    const std::size_t docks_at_start = group ? 1 : 0;
+    if (group) {
+      // B is a docked, stopped pair instead: B's short front holds C's long rear
+      w.add_module(bx + 0.2, by, yaw_b, true, Mode::external);
+      w.attach(1, Face::short_front, 2, Face::long_rear);
+      w.set_mode(1, Mode::external);
+      w.set_passive(1, false);
+      w.set_passive(2, false);
+    }
     const double dt = w.scenario().world.step;
     double first_touch = -1, last_touch = -1, dock_time = -1;
     while (w.time() < kMaxTime - dt / 2 && !w.exploded()) {
@@ -124,11 +134,13 @@ int encounters(const Scenario& s, long first, long count, bool trace) {
                      std::remainder(heading(B) - heading(A), 2 * kPi) * 180 / kPi, norm(A.linvel),
                      norm(B.linvel));
       }
-      if (!w.touching().empty()) {
+      const bool a_touches = std::any_of(w.touching().begin(), w.touching().end(),
+                                         [](const std::pair<int, int>& p) { return p.first == 0; });
+      if (a_touches) {
         if (first_touch < 0) first_touch = w.time();
         last_touch = w.time();
       }
-      if (dock_time < 0 && !w.docks().empty()) dock_time = w.docks().front().time;
+      if (dock_time < 0 && w.docks().size() > docks_at_start) dock_time = w.docks().back().time;
       if (first_touch >= 0 && w.time() - last_touch > kGap) break;
     }
     const json row = {{"model", s.world.model},
@@ -154,7 +166,7 @@ int main(int argc, char** argv) {
   double time = 60;
   std::vector<std::string> sets;
   long encounter_count = 0, encounter_first = 0;
-  bool trace = false;
+  bool trace = false, group_target = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (i + 1 >= argc) usage();
@@ -177,13 +189,15 @@ int main(int argc, char** argv) {
       encounter_first = std::stol(v);
     else if (a == "--trace")
       trace = v == "1";
+    else if (a == "--group")
+      group_target = v == "1";
     else
       usage();
   }
   const bench::Setting* st = bench::find_setting(setting);
   if ((model != "reference" && model != "fast") || !st) usage();
   const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
-  if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace);
+  if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace, group_target);
 
   const std::clock_t c0 = std::clock();
   auto world = make_assembly_world(s);
