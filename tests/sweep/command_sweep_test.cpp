@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/cli_run.hpp"
+#include "sweep/sweep_outputs.hpp"
 #include "modloco/config.hpp"
 #include "modloco/sweep.hpp"
 
@@ -16,6 +17,8 @@ namespace fs = std::filesystem;
 using modloco::test::run_cli;
 using modloco::test::slurp;
 using modloco::test::write_text;
+using modloco::test::expect_same_outputs;
+using modloco::test::lines_of;
 
 namespace {
 
@@ -25,32 +28,6 @@ const std::string kGaits = kData + "/sweeps/gaits-tiny.toml";
 
 fs::path scratch(const std::string& name) {
   return modloco::test::scratch("modloco_cmd_sweep_test", name);
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> v;
-  std::stringstream ss(text);
-  for (std::string l; std::getline(ss, l);) v.push_back(l);
-  return v;
-}
-
-std::map<std::uint64_t, std::string> results_by_run(const fs::path& runs) {
-  std::map<std::uint64_t, std::string> m;
-  for (const auto& l : lines_of(slurp(runs))) {
-    const auto j = nlohmann::json::parse(l);
-    m[j.at("run").get<std::uint64_t>()] = j.at("result").dump();
-  }
-  return m;
-}
-
-void expect_same_outputs(const fs::path& a, const fs::path& b) {
-  EXPECT_EQ(slurp(a / "aggregate.csv"), slurp(b / "aggregate.csv"));
-  for (const auto& e : fs::directory_iterator(a)) {
-    const std::string n = e.path().filename().string();
-    if (n.rfind("fig", 0) == 0 && n.find(".dat") != std::string::npos)
-      EXPECT_EQ(slurp(a / n), slurp(b / n)) << n << " differs";
-  }
-  EXPECT_EQ(results_by_run(a / "runs.jsonl"), results_by_run(b / "runs.jsonl"));
 }
 
 // a preset's uninterrupted single-process sweep, made once per test process

@@ -20,10 +20,14 @@
 #include <thread>
 
 #include "cli/cli_run.hpp"
+#include "sweep/sweep_outputs.hpp"
 #include "modloco/sweep.hpp"
 
 
 namespace fs = std::filesystem;
+using modloco::test::expect_same_outputs;
+using modloco::test::lines_of;
+using modloco::test::results_by_run;
 
 namespace {
 
@@ -71,39 +75,6 @@ fs::path scratch(const std::string& name) {
 
 std::string sweep_args(const std::string& config, const fs::path& out, const std::string& extra = "") {
   return "sweep --config " + config + " --out " + out.string() + " " + extra;
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> v;
-  std::stringstream ss(text);
-  for (std::string l; std::getline(ss, l);) v.push_back(l);
-  return v;
-}
-
-// run index -> the run's result object, from a runs.jsonl
-std::map<std::uint64_t, std::string> results_by_run(const fs::path& runs) {
-  std::map<std::uint64_t, std::string> m;
-  for (const auto& l : lines_of(slurp(runs))) {
-    const auto j = nlohmann::json::parse(l);
-    m[j.at("run").get<std::uint64_t>()] = j.at("result").dump();
-  }
-  return m;
-}
-
-// every output file that must not depend on scheduling
-void expect_same_outputs(const fs::path& a, const fs::path& b) {
-  EXPECT_EQ(slurp(a / "aggregate.csv"), slurp(b / "aggregate.csv"));
-  std::set<std::string> names;
-  for (const auto& e : fs::directory_iterator(a)) {
-    const std::string n = e.path().filename().string();
-    if (n.rfind("fig", 0) == 0) names.insert(n);
-  }
-  for (const auto& n : names) EXPECT_EQ(slurp(a / n), slurp(b / n)) << n << " differs";
-  std::set<std::string> names_b;
-  for (const auto& e : fs::directory_iterator(b))
-    if (e.path().filename().string().rfind("fig", 0) == 0) names_b.insert(e.path().filename().string());
-  EXPECT_EQ(names, names_b);
-  EXPECT_EQ(results_by_run(a / "runs.jsonl"), results_by_run(b / "runs.jsonl"));
 }
 
 // the uninterrupted single-process sweep of tiny.toml, made once per test process
