@@ -3,7 +3,7 @@
 # reference group, then the simulated time each run needed before its best honest gait covered 0.5 m and 1 m in
 # the evaluation window (locomotion.eval_time, 20 s), the median over seeds, and a re-score of every best gait
 # with `modloco evaluate`. Not a test: a harmonic gait (sa, random, cmaes) costs about 0.1 CPU second per simulated
-# second, half-step re-run included; the GA encodings less, since the network pre-test rejects many gaits in 10 s.
+# second, finer-step re-runs included; the GA encodings less, since the network pre-test rejects many gaits in 10 s.
 #
 # usage: bench/locomotion_race.sh run    [--modloco BIN] [--out DIR] [--budget 1h] [--seeds "1 2 3"]
 #                                        [--algos "sa ga ga-phase random cmaes"] [--procs 2] [--group FILE]
