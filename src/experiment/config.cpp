@@ -178,58 +178,133 @@ const std::vector<ParamInfo>& parameter_table() {
 
 void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::string& source) {
   enum class In { code, comment, basic, literal, ml_basic, ml_literal } in = In::code;
+  // A quote opens a string only where TOML's grammar lets a key or a value begin, so the guard follows that
+  // grammar as far as it decides this: what the next token may be (`expect`), and the arrays and inline tables
+  // open around it (`nest`). Anywhere else ("7lo'co", "=0\"a", a '[' inside a bare word) a quote is a syntax
+  // error that toml++ may report only after lexing further, so the bytes after it stay code here and a non-ASCII
+  // byte among them is refused (fuzz findings 6 and 8, docs/hardening.md).
+  enum class Ex { key, key_end, bare_key, value, value_end, bare_value } ex = Ex::key;
+  Ex after_string = Ex::value_end;  // what follows the string being read
+  std::string nest;                 // '[' for an array, '{' for an inline table, innermost last
   int line = 1;
-  // A quote opens a string only where TOML lets a key or a value begin: first on a line, or after '=', '[', ',',
-  // '{' or '.' (spaces and tabs between). Elsewhere (inside a bare word or number, "7lo'co", "=0\"a") it is a
-  // syntax error that toml++ reports only after lexing the rest of the word, so the bytes after it stay "code"
-  // here and a non-ASCII byte among them is refused (fuzz finding, docs/hardening.md).
-  char before = '\n';  // the last byte of code that was not a space or a tab; '\n' at the start of a line
   auto run = [&](std::size_t i, char q) {  // quotes in a row from i
     std::size_t n = 0;
     while (i + n < text.size() && text[i + n] == q) ++n;
     return n;
   };
-  auto opens = [&] { return before == '\n' || before == '=' || before == '[' || before == ',' || before == '{' ||
-                            before == '.'; };
+  auto inner = [&] { return nest.empty() ? '\0' : nest.back(); };
   const std::size_t bom = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;  // a UTF-8 byte order mark, as toml++ allows
   for (std::size_t i = bom; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
-      if (in != In::ml_basic && in != In::ml_literal) in = In::code;  // a single-line string ends (or is broken)
-      if (in == In::code) before = '\n';
+      if (in == In::ml_basic || in == In::ml_literal) continue;
+      if (in == In::basic || in == In::literal) ex = after_string;  // a single-line string ends (or is broken)
+      in = In::code;
+      if (inner() == '[') {  // an array goes on over lines
+        if (ex == Ex::bare_value) ex = Ex::value_end;
+      } else {  // a new line starts with a key or a table header (an inline table cannot span lines)
+        nest.clear();
+        ex = Ex::key;
+      }
       continue;
     }
     switch (in) {
-      case In::code:
+      case In::code: {
         if (static_cast<unsigned char>(c) >= 0x80)
           throw ConfigError(source, line, "", "non-ASCII character outside a string or a comment");
-        if (c == '#') in = In::comment;
-        else if ((c == '"' || c == '\'') && opens()) {
+        if (c == '#') {
+          in = In::comment;
+          if (ex == Ex::bare_key) ex = Ex::key_end;
+          if (ex == Ex::bare_value) ex = Ex::value_end;
+          break;
+        }
+        if (c == ' ' || c == '\t') {
+          if (ex == Ex::bare_key) ex = Ex::key_end;
+          if (ex == Ex::bare_value) ex = Ex::value_end;
+          break;
+        }
+        const bool quote = c == '"' || c == '\'';
+        switch (ex) {
+          case Ex::key:
+            if (quote) {
+              after_string = Ex::key_end;
+            } else if (c == '[') {  // a table header, or the second bracket of [[...]]
+            } else if (c == '}' && inner() == '{') {
+              nest.pop_back();
+              ex = Ex::value_end;
+            } else if (c == '=') {
+              ex = Ex::value;
+            } else {
+              ex = Ex::bare_key;
+            }
+            break;
+          case Ex::key_end:
+          case Ex::bare_key:
+            if (c == '.') ex = Ex::key;
+            else if (c == '=') ex = Ex::value;
+            else if (c == ']') ex = Ex::value_end;  // the end of a table header: only a comment may follow
+            else ex = Ex::bare_key;                 // quotes included: no string opens here
+            break;
+          case Ex::value:
+            if (quote) {
+              after_string = Ex::value_end;
+            } else if (c == '[') {
+              nest.push_back('[');
+            } else if (c == '{') {
+              nest.push_back('{');
+              ex = Ex::key;
+            } else if (c == ']' && inner() == '[') {
+              nest.pop_back();
+              ex = Ex::value_end;
+            } else {
+              ex = Ex::bare_value;
+            }
+            break;
+          case Ex::value_end:
+          case Ex::bare_value:
+            if (c == ',' && inner() == '[') ex = Ex::value;
+            else if (c == ',' && inner() == '{') ex = Ex::key;
+            else if ((c == ']' && inner() == '[') || (c == '}' && inner() == '{')) {
+              nest.pop_back();
+              ex = Ex::value_end;
+            }
+            // anything else (a quote too) goes on as part of the bare word or the syntax error
+            break;
+        }
+        if (quote && (ex == Ex::key || ex == Ex::value)) {
           const bool multi = run(i, c) >= 3;
           in = c == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
           if (multi) i += 2;
         }
-        if (c != ' ' && c != '\t') before = c;
         break;
+      }
       case In::basic:
         if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
-        else if (c == '"') in = In::code;
+        else if (c == '"') {
+          in = In::code;
+          ex = after_string;
+        }
         break;
       case In::literal:
-        if (c == '\'') in = In::code;
+        if (c == '\'') {
+          in = In::code;
+          ex = after_string;
+        }
         break;
       case In::ml_basic:
         if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
         else if (c == '"' && run(i, '"') >= 3) {
           i += run(i, '"') - 1;  // up to two quotes before the closing three belong to the string
           in = In::code;
+          ex = after_string;
         }
         break;
       case In::ml_literal:
         if (c == '\'' && run(i, '\'') >= 3) {
           i += run(i, '\'') - 1;
           in = In::code;
+          ex = after_string;
         }
         break;
       case In::comment:

@@ -39,6 +39,12 @@ TEST(TomlGuard, PassesNonAsciiInsideEveryKindOfStringAndComment) {
       "\xEF\xBB\xBF" "a = 1\n",
       "a = \"x\\\"\xC3\xA9\"\n",            // an escaped quote does not end the string
       "a = \"\"\"two \"\" quotes \xC3\xA9\"\"\"\n",
+      "a = [[1, 2], ['\xC3\xA9']]\n",       // nested arrays
+      "a = [ # a comment\n  1,\n  \"\xC3\xA9\", # \xC2\xB0\n]\n",
+      "a = {}\nb = '\xC3\xA9'\n",            // an empty inline table
+      "a = { b.c = 1, 'd' = \"\xC3\xA9\" }\n",
+      "[[t]]\nx = \"\xC3\xA9\"\n",          // an array of tables
+      "a = 1979-05-27 07:32:00Z\nb = '\xC3\xA9'\n",
   };
   for (const char* text : ok) EXPECT_NO_THROW(refuse_non_ascii_outside_strings(text, "t.toml")) << text;
 }
@@ -52,6 +58,10 @@ TEST(TomlGuard, RefusesNonAsciiInBareWordsAndAfterAQuoteThatOpensNoString) {
       "a = \"x\" \xC3\xA9\n",               // after a closed string
       "a = \"x\" \"\xC3\xA9\"\n",           // a second quote right after a string opens none either
       "a = \"x\n\xC3\xA9 = 1\n",            // a single-line string ends at the line's end
+      "a = 05/['x\xD1\xBC'\n",             // a '[' inside a bare word opens no array, so no string (finding 8)
+      "[t] 'x\xC3\xA9'\n",                 // nor does a quote after a table header
+      "a = [1 'x\xC3\xA9']\n",             // nor one after an array element without a comma
+      "a = {b 'x\xC3\xA9'}\n",             // nor one after a bare key in an inline table
   };
   for (const char* text : bad) EXPECT_THROW(refuse_non_ascii_outside_strings(text, "t.toml"), ConfigError) << text;
 }
@@ -63,6 +73,7 @@ TEST(TomlGuard, RefusesTheFuzzFindings) {
                            "config/regressions/toml-unreachable-nonascii-key.toml",
                            "config/regressions/config-quote-then-degree-sign.toml",
                            "config/regressions/config-quote-then-nonascii.toml",
+                           "config/regressions/config-quote-after-bracket-in-a-bare-value.toml",
                            "sweep/regressions/sweep-quote-then-combining-mark.toml"}) {
     ASSERT_TRUE(std::filesystem::exists(data / file)) << file;
     EXPECT_THROW(refuse_non_ascii_outside_strings(read(data / file), file), ConfigError) << file;
