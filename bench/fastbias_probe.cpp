@@ -3,6 +3,8 @@
 //
 //   modloco_fastbias_probe --model reference|fast [--setting S1] [--seed 1] [--modules 25] [--time 60]
 //                          [--set key=value ...]
+//   modloco_fastbias_probe --model M --encounters N [--first K] [--group 1]   (paired encounters, below)
+//   modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T]         (a docked chain at rest, below)
 //
 // Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair
 // has not touched for `kGap` of simulated time, so a contact that flickers on and off counts once in either
@@ -39,7 +41,8 @@ constexpr double kGap = 0.1;  // s without contact that ends a touch episode
                "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
                "[--modules N] [--time T] [--set key=value ...]\n"
                "       modloco_fastbias_probe --model M --encounters N [--first K] [--group 1] [--setting S] "
-               "[--set ...]\n");
+               "[--set ...]\n"
+               "       modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T] [--set ...]\n");
   std::exit(2);
 }
 
@@ -88,8 +91,10 @@ struct Mean {
 // Paired encounters: two free wanderers set on a course to meet (B 5-10 cm from A, heading at A within
 // +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same
 // encounter index gives the same start in either model. With `group`, B is a docked, stopped pair instead
-// (B's short front holding C's long rear) and only A's touches count. One JSON line per encounter: touched,
-// docked, touch duration (s).
+// (C's short front holding B's long rear, C behind B) and only A's touches count. One JSON line per
+// encounter: touched, docked, touch duration (s), time of the first touch (s). At 5 cm apart the two modules
+// can touch from the start: about a quarter of the touching encounters do (first touch within 20 ms);
+// analyses should set those apart (docs/performance.md, "The whole-run excess").
 int encounters(const Scenario& s, long first, long count, bool trace, bool group) {
   constexpr double kMaxTime = 4;
   const std::clock_t c0 = std::clock();
@@ -105,9 +110,11 @@ int encounters(const Scenario& s, long first, long count, bool trace, bool group
                  derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
     const std::size_t docks_at_start = group ? 1 : 0;
     if (group) {
-      // B is a docked, stopped pair instead: B's short front holds C's long rear
-      w.add_module(bx + 0.2, by, yaw_b, true, Mode::external);
-      w.attach(1, Face::short_front, 2, Face::long_rear);
+      // B is a docked, stopped pair instead: C's short front holds B's long rear, C behind B (away from A),
+      // so that B's free front faces A. (Until 2026-12-13 C was docked to B's short front, between B and A,
+      // where it often overlapped A at the start: docs/performance.md, "The whole-run excess".)
+      w.add_module(bx - 0.2 * std::cos(yaw_b), by - 0.2 * std::sin(yaw_b), yaw_b, true, Mode::external);
+      w.attach(1, Face::long_rear, 2, Face::short_front);
       w.set_mode(1, Mode::external);
       w.set_passive(1, false);
       w.set_passive(2, false);
@@ -150,10 +157,58 @@ int encounters(const Scenario& s, long first, long count, bool trace, bool group
                       {"docked", dock_time >= 0},
                       {"dock_after", dock_time >= 0 ? dock_time - first_touch : -1.0},
                       {"touch_s", first_touch >= 0 ? last_touch - first_touch + dt : 0.0},
+                      {"first_touch", first_touch},
                       {"exploded", w.exploded()}};
     std::printf("%s\n", row.dump().c_str());
   }
   std::fprintf(stderr, "cpu %.2f s\n", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
+  return 0;
+}
+
+// A docked chain left alone: `chain` modules, each one's short front holding the next one's long rear,
+// stopped and holding their joints (mode 2), nothing else in the arena, the chain along `yaw`. After
+// `kSettle` s, how far each module's long part moves and turns over the rest of `time` (net, per second). One
+// JSON line: the mean over the modules, and the worst.
+int still_chain(const Scenario& s, int chain, double time, double yaw) {
+  constexpr double kSettle = 2;
+  const std::clock_t c0 = std::clock();
+  World w(s);
+  for (int m = 0; m < chain; ++m)
+    w.add_module(0.1 * m * std::cos(yaw), 0.1 * m * std::sin(yaw), yaw, true, Mode::external);
+  for (int m = 0; m + 1 < chain; ++m) w.attach(m, Face::short_front, m + 1, Face::long_rear);
+  for (int m = 0; m < chain; ++m) {
+    w.set_mode(m, Mode::external);
+    w.set_passive(m, false);
+  }
+  const double dt = w.scenario().world.step;
+  std::vector<BodyState> from;
+  while (w.time() < time - dt / 2 && !w.exploded()) {
+    w.step();
+    if (from.empty() && w.time() >= kSettle - dt / 2)
+      for (int m = 0; m < chain; ++m) from.push_back(w.body(m, Part::long_part));
+  }
+  Mean speed, turn;
+  double worst = 0;
+  const double span = w.time() - kSettle;
+  for (int m = 0; m < chain && !from.empty(); ++m) {
+    const BodyState b = w.body(m, Part::long_part);
+    const Vec3 dp = b.pose.pos - from[m].pose.pos;
+    const double v = std::hypot(dp[0], dp[1]) / span;
+    speed.add(v);
+    worst = std::max(worst, v);
+    turn.add(std::abs(std::remainder(heading(b) - heading(from[m]), 2 * kPi)) / span);
+  }
+  const json row = {{"model", s.world.model},
+                    {"chain", chain},
+                    {"yaw", yaw},
+                    {"time", time},
+                    {"step", dt},
+                    {"speed_m_per_s", speed.out()},
+                    {"worst_speed_m_per_s", worst},
+                    {"turn_rad_per_s", turn.out()},
+                    {"exploded", w.exploded()},
+                    {"cpu_s", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC}};
+  std::printf("%s\n", row.dump().c_str());
   return 0;
 }
 
@@ -167,6 +222,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   long encounter_count = 0, encounter_first = 0;
   bool trace = false, group_target = false;
+  int still = 0;
+  double yaw_deg = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (i + 1 >= argc) usage();
@@ -191,6 +248,10 @@ int main(int argc, char** argv) {
       trace = v == "1";
     else if (a == "--group")
       group_target = v == "1";
+    else if (a == "--still")
+      still = std::stoi(v);
+    else if (a == "--yaw")
+      yaw_deg = std::stod(v);
     else
       usage();
   }
@@ -198,6 +259,7 @@ int main(int argc, char** argv) {
   if ((model != "reference" && model != "fast") || !st) usage();
   const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
   if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace, group_target);
+  if (still > 0) return still_chain(s, still, time, yaw_deg * kPi / 180);
 
   const std::clock_t c0 = std::clock();
   auto world = make_assembly_world(s);
@@ -274,7 +336,12 @@ int main(int argc, char** argv) {
           it->second.docked = true;
           it->second.dock_after = d.time - it->second.start;
         }
-        dock_list.push_back({{"t", d.time}, {"kind", kind}});
+        dock_list.push_back({{"t", d.time},
+                             {"kind", kind},
+                             {"a", d.a.module},
+                             {"b", d.b.module},
+                             {"fa", static_cast<int>(d.a.face)},
+                             {"fb", static_cast<int>(d.b.face)}});
       }
       docks_seen = world->docks().size();
       group = group_ids(n, world->docks());
