@@ -3,7 +3,7 @@
 //
 //   modloco_fastbias_probe --model reference|fast [--setting S1] [--seed 1] [--modules 25] [--time 60]
 //                          [--set key=value ...]
-//   modloco_fastbias_probe --model M --encounters N [--first K] [--group 1]   (paired encounters, below)
+//   modloco_fastbias_probe --model M --encounters N [--first K] [--group K]   (paired encounters, below)
 //   modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T]         (a docked chain at rest, below)
 //
 // Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair
@@ -40,7 +40,7 @@ constexpr double kGap = 0.1;  // s without contact that ends a touch episode
   std::fprintf(stderr,
                "usage: modloco_fastbias_probe --model reference|fast [--setting S1|S2|S3] [--seed N] "
                "[--modules N] [--time T] [--set key=value ...]\n"
-               "       modloco_fastbias_probe --model M --encounters N [--first K] [--group 1] [--setting S] "
+               "       modloco_fastbias_probe --model M --encounters N [--first K] [--group K] [--setting S] "
                "[--set ...]\n"
                "       modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T] [--set ...]\n");
   std::exit(2);
@@ -90,12 +90,12 @@ struct Mean {
 
 // Paired encounters: two free wanderers set on a course to meet (B 5-10 cm from A, heading at A within
 // +-60 degrees), both wandering on their own streams, for up to 4 s or until their touch ends; the same
-// encounter index gives the same start in either model. With `group`, B is a docked, stopped pair instead
-// (C's short front holding B's long rear, C behind B) and only A's touches count. One JSON line per
-// encounter: touched, docked, touch duration (s), time of the first touch (s). At 5 cm apart the two modules
-// can touch from the start: about a quarter of the touching encounters do (first touch within 20 ms);
-// analyses should set those apart (docs/performance.md, "The whole-run excess").
-int encounters(const Scenario& s, long first, long count, bool trace, bool group) {
+// encounter index gives the same start in either model. With `group` K > 0, B heads a docked, stopped chain
+// of K + 1 modules instead (each long rear held by the next one's short front, behind B) and only A's touches
+// count. One JSON line per encounter: touched, docked, touch duration (s), time of the first touch (s). At 5
+// cm apart the two modules can touch from the start: about a quarter of the touching encounters do (first
+// touch within 20 ms); analyses should set those apart (docs/performance.md, "The whole-run excess").
+int encounters(const Scenario& s, long first, long count, bool trace, int group) {
   constexpr double kMaxTime = 4;
   const std::clock_t c0 = std::clock();
   for (long e = first; e < first + count; ++e) {
@@ -108,16 +108,19 @@ int encounters(const Scenario& s, long first, long count, bool trace, bool group
     w.add_module(0, 0, yaw_a, true, Mode::wander, derive_seed(s.assembly.seed, 2 * e, "encounter wander"));
     w.add_module(bx, by, yaw_b, true, Mode::wander,
                  derive_seed(s.assembly.seed, 2 * e + 1, "encounter wander"));
-    const std::size_t docks_at_start = group ? 1 : 0;
-    if (group) {
-      // B is a docked, stopped pair instead: C's short front holds B's long rear, C behind B (away from A),
-      // so that B's free front faces A. (Until 2026-12-13 C was docked to B's short front, between B and A,
-      // where it often overlapped A at the start: docs/performance.md, "The whole-run excess".)
-      w.add_module(bx - 0.2 * std::cos(yaw_b), by - 0.2 * std::sin(yaw_b), yaw_b, true, Mode::external);
-      w.attach(1, Face::long_rear, 2, Face::short_front);
-      w.set_mode(1, Mode::external);
-      w.set_passive(1, false);
-      w.set_passive(2, false);
+    const auto docks_at_start = static_cast<std::size_t>(group);
+    for (int k = 1; k <= group; ++k) {
+      // B heads a docked, stopped chain instead: each module's long rear held by the next one's short front,
+      // behind B (away from A), so that B's free front faces A. (Until 2026-12-13 the second module was
+      // docked to B's short front, between B and A, where it often overlapped A at the start:
+      // docs/performance.md, "The whole-run excess".)
+      w.add_module(bx - 0.2 * k * std::cos(yaw_b), by - 0.2 * k * std::sin(yaw_b), yaw_b, true,
+                   Mode::external);
+      w.attach(k, Face::long_rear, k + 1, Face::short_front);
+    }
+    for (int m = 1; group > 0 && m <= group + 1; ++m) {
+      w.set_mode(m, Mode::external);
+      w.set_passive(m, false);
     }
     const double dt = w.scenario().world.step;
     double first_touch = -1, last_touch = -1, dock_time = -1;
@@ -221,7 +224,8 @@ int main(int argc, char** argv) {
   double time = 60;
   std::vector<std::string> sets;
   long encounter_count = 0, encounter_first = 0;
-  bool trace = false, group_target = false;
+  bool trace = false;
+  int group_target = 0;
   int still = 0;
   double yaw_deg = 0;
   for (int i = 1; i < argc; ++i) {
@@ -247,7 +251,7 @@ int main(int argc, char** argv) {
     else if (a == "--trace")
       trace = v == "1";
     else if (a == "--group")
-      group_target = v == "1";
+      group_target = std::stoi(v);
     else if (a == "--still")
       still = std::stoi(v);
     else if (a == "--yaw")
