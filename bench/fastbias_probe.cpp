@@ -112,7 +112,7 @@ int encounters(const Scenario& s, long first, long count, bool trace, int group)
     for (int k = 1; k <= group; ++k) {
       // B heads a docked, stopped chain instead: each module's long rear held by the next one's short front,
       // behind B (away from A), so that B's free front faces A. (Until 2026-12-13 the second module was
-      // docked to B's short front, between B and A, where it often overlapped A at the start:
+      // docked to B's short front, between B and A, where it could overlap A at the start:
       // docs/performance.md, "The whole-run excess".)
       w.add_module(bx - 0.2 * k * std::cos(yaw_b), by - 0.2 * k * std::sin(yaw_b), yaw_b, true,
                    Mode::external);
