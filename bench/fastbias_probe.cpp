@@ -340,8 +340,22 @@ int main(int argc, char** argv) {
           it->second.docked = true;
           it->second.dock_after = d.time - it->second.start;
         }
+        // where it happened, and how many other modules the free one (the lower id if both are free, none if
+        // neither is) touches at this step
+        const Vec3 mid = 0.5 * (world->body(p.first, Part::long_part).pose.pos +
+                                world->body(p.second, Part::long_part).pose.pos);
+        const bool first_free =
+            group[p.first] == p.first && std::count(group.begin(), group.end(), p.first) == 1;
+        const bool second_free =
+            group[p.second] == p.second && std::count(group.begin(), group.end(), p.second) == 1;
+        const int w = first_free ? p.first : second_free ? p.second : -1;
+        const auto others = std::count_if(pairs.begin(), pairs.end(), [&](const std::pair<int, int>& q) {
+          return w >= 0 && q != p && (q.first == w || q.second == w);
+        });
         dock_list.push_back({{"t", d.time},
                              {"kind", kind},
+                             {"r", std::hypot(mid[0], mid[1])},
+                             {"other_touches", others},
                              {"a", d.a.module},
                              {"b", d.b.module},
                              {"fa", static_cast<int>(d.a.face)},
