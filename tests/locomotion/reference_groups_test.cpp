@@ -104,11 +104,8 @@ TEST(ReferenceGroups, Chain8RegeneratesFromItsRecordedAssembly) {
   if (!std::getenv("MODLOCO_SLOW_TESTS")) GTEST_SKIP() << "set MODLOCO_SLOW_TESTS=1 (about 20 CPU seconds)";
   const auto dir = scratch("reference_groups", "assembly");
   // the commands recorded in data/groups/README.md
-  // (the fast model as it was when chain8 was made: before its box-box contacts were scaled to the fast step)
-  const auto a = run_cli(
-      "assemble --modules 60 --time 500 --seed 2 --set world.model=fast --set world.fast_box_contacts_scaled=false "
-      "--no-plot --out " +
-      (dir / "run").string());
+  const auto a = run_cli("assemble --modules 60 --time 500 --seed 2 --set world.model=fast --no-plot --out " +
+                         (dir / "run").string());
   ASSERT_EQ(a.code, 0) << a.output;
   const auto g = run_cli("group --world " + (dir / "run" / "world.json").string() + " --path 8 --out " +
                          (dir / "chain8.json").string());
