@@ -54,10 +54,11 @@ struct WorldParams {
   double fast_step = 0.01;          ///< physics step of the fast model with quickstep (s); world.step otherwise
   int fast_iterations = 10;         ///< quickstep iterations of the fast model
   int fast_max_contacts = 4;        ///< contact points kept per colliding pair of geoms in the fast model
-  bool fast_box_contacts_scaled = true;  ///< fast model: contacts between two modules' boxes get the ERP and CFM
+  bool fast_box_contacts_scaled = false; ///< fast model: contacts between two modules' boxes get the ERP and CFM
                                          ///< that give, at the fast step, the spring and damper contact_erp and
                                          ///< contact_cfm give at `step` (docs/performance.md, "Why the fast model
-                                         ///< docked more"); false: contact_erp and contact_cfm as they are
+                                         ///< docked more"); false (the default, the model the validation
+                                         ///< ran): contact_erp and contact_cfm as they are
 };
 
 /// Brownian wandering of free modules (seed §2.2.3)

@@ -202,7 +202,7 @@ TEST_P(BothModels, MotorReachesItsTargetAndPassiveJointIsFree) {
 // reference's contact_erp 0.2 and contact_cfm 1e-5 make a contact spring ten times softer with the same damper,
 // and an overlap of two boxes relaxes over about 4 steps (kd / kp = 40 ms) instead of 4 ms. Two legless modules
 // set 1 mm into each other (box against box, docking off): the overlap left after 30 ms. With the contacts
-// scaled (world.fast_box_contacts_scaled, the default) it is gone as in the reference; without, most of it is left.
+// scaled (world.fast_box_contacts_scaled; off by default) it is gone as in the reference; without, most of it is left.
 namespace {
 double overlap_left_after(const std::string& model, bool scaled, double t) {
   Scenario s = quiet(model);
