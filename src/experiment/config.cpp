@@ -273,6 +273,8 @@ void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::
             break;
         }
         if (quote && (ex == Ex::key || ex == Ex::value)) {
+          // (three quotes open a multi-line string in a key's place too: TOML allows none there, but toml++ reads
+          // one before it says so, fuzz finding 9)
           const bool multi = run(i, c) >= 3;
           in = c == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
           if (multi) i += 2;
@@ -280,6 +282,27 @@ void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::
         break;
       }
       case In::basic:
+      case In::ml_basic:
+        if (in == In::ml_basic) {
+          // after a backslash in a multi-line string toml++ 3.3.0 skips whitespace and line ends (a line-ending
+          // backslash) and asks its whitespace test about the first other character, which reaches the
+          // unreachable branch for a non-ASCII one -- even in a valid file (fuzz finding 9, docs/hardening.md)
+          if (c == '\\') {
+            std::size_t j = i + 1;
+            while (j < text.size() && (text[j] == ' ' || text[j] == '\t' || text[j] == '\r' || text[j] == '\n')) ++j;
+            if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80)
+              throw ConfigError(source, line, "",
+                                "non-ASCII character right after a backslash in a multi-line string (toml++ "
+                                "3.3 cannot read it safely: write it as \\uXXXX)");
+          }
+          if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+          else if (c == '"' && run(i, '"') >= 3) {
+            i += run(i, '"') - 1;  // up to two quotes before the closing three belong to the string
+            in = In::code;
+            ex = after_string;
+          }
+          break;
+        }
         if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
         else if (c == '"') {
           in = In::code;
@@ -288,14 +311,6 @@ void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::
         break;
       case In::literal:
         if (c == '\'') {
-          in = In::code;
-          ex = after_string;
-        }
-        break;
-      case In::ml_basic:
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
-        else if (c == '"' && run(i, '"') >= 3) {
-          i += run(i, '"') - 1;  // up to two quotes before the closing three belong to the string
           in = In::code;
           ex = after_string;
         }

@@ -62,6 +62,12 @@ TEST(TomlGuard, RefusesNonAsciiInBareWordsAndAfterAQuoteThatOpensNoString) {
       "[t] 'x\xC3\xA9'\n",                 // nor does a quote after a table header
       "a = [1 'x\xC3\xA9']\n",             // nor one after an array element without a comma
       "a = {b 'x\xC3\xA9'}\n",             // nor one after a bare key in an inline table
+      // in a multi-line string, a non-ASCII character after a backslash and any whitespace (finding 9); the
+      // last is valid TOML that toml++ 3.3.0 cannot read safely
+      "a = \"\"\"x\\\xC3\xA9\"\"\"\n",
+      "a = \"\"\"x\\ \xC3\xA9\"\"\"\n",
+      "a = \"\"\"x\\\n  \xC3\xA9\"\"\"\n",
+      "\"\"\"k\\\xC3\xA9\"\"\" = 1\n",          // three quotes in a key's place are read as such a string too
   };
   for (const char* text : bad) EXPECT_THROW(refuse_non_ascii_outside_strings(text, "t.toml"), ConfigError) << text;
 }
@@ -74,6 +80,7 @@ TEST(TomlGuard, RefusesTheFuzzFindings) {
                            "config/regressions/config-quote-then-degree-sign.toml",
                            "config/regressions/config-quote-then-nonascii.toml",
                            "config/regressions/config-quote-after-bracket-in-a-bare-value.toml",
+                           "sweep/regressions/sweep-triple-quote-as-a-key.toml",
                            "sweep/regressions/sweep-quote-then-combining-mark.toml"}) {
     ASSERT_TRUE(std::filesystem::exists(data / file)) << file;
     EXPECT_THROW(refuse_non_ascii_outside_strings(read(data / file), file), ConfigError) << file;
