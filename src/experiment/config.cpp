@@ -30,12 +30,23 @@ std::string range_text(const ParamInfo& p) {
   return o.str();
 }
 
-// a TOML basic string
+// a TOML basic string: quotes, backslashes and control characters escaped (a control character other than a tab
+// may not stand in a basic string, so a string read from an escape would otherwise dump as invalid TOML: fuzz
+// finding 10)
 std::string toml_quoted(const std::string& v) {
   std::string q = "\"";
   for (char c : v) {
-    if (c == '"' || c == '\\') q += '\\';
-    q += c;
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      q += '\\';
+      q += c;
+    } else if (u < 0x20 || u == 0x7F) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\u%04X", static_cast<unsigned>(u));
+      q += esc;
+    } else {
+      q += c;
+    }
   }
   return q + "\"";
 }

@@ -26,6 +26,18 @@ TEST(Config, DumpReadsBackToTheSameHash) {
   EXPECT_NE(config_hash(s), config_hash(Scenario{}));
 }
 
+// a string parameter read from TOML escapes may hold control characters; the dump must escape them again
+// (fuzz finding 10: `link_type = "x\\\b"` dumped a raw backspace, which TOML forbids in a string)
+TEST(Config, DumpEscapesControlCharactersInStrings) {
+  Scenario s;
+  apply_toml(s, "[cpg]\nlink_type = \"a\\\\\\b\\u0001\\t\\\"q\\u007F\"\n", "t.toml");
+  ASSERT_EQ(s.cpg.link_type, std::string("a\\\b\x01\t\"q\x7F"));
+  Scenario t;
+  ASSERT_NO_THROW(apply_toml(t, dump_toml(s), "dump"));
+  EXPECT_EQ(t.cpg.link_type, s.cpg.link_type);
+  EXPECT_EQ(config_hash(s), config_hash(t));
+}
+
 TEST(Config, OverridesApply) {
   Scenario s;
   apply_toml(s, "[dock]\nl_max_cm = 0.8\ndelta_max_deg = 15\n[world]\niterations = 10\n", "x.toml");
