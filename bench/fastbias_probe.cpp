@@ -228,37 +228,21 @@ int main(int argc, char** argv) {
   int group_target = 0;
   int still = 0;
   double yaw_deg = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) usage();
-    const std::string v = argv[++i];
-    if (a == "--model")
-      model = v;
-    else if (a == "--setting")
-      setting = v;
-    else if (a == "--seed")
-      seed = std::stoull(v);
-    else if (a == "--modules")
-      modules = std::stoi(v);
-    else if (a == "--time")
-      time = std::stod(v);
-    else if (a == "--set")
-      sets.push_back(v);
-    else if (a == "--encounters")
-      encounter_count = std::stol(v);
-    else if (a == "--first")
-      encounter_first = std::stol(v);
-    else if (a == "--trace")
-      trace = v == "1";
-    else if (a == "--group")
-      group_target = std::stoi(v);
-    else if (a == "--still")
-      still = std::stoi(v);
-    else if (a == "--yaw")
-      yaw_deg = std::stod(v);
-    else
-      usage();
-  }
+  using V = const std::string&;
+  const bool ok = bench::read_flags(argc, argv, 1,
+                                    {{"--model", [&](V v) { model = v; }},
+                                     {"--setting", [&](V v) { setting = v; }},
+                                     {"--seed", [&](V v) { seed = std::stoull(v); }},
+                                     {"--modules", [&](V v) { modules = std::stoi(v); }},
+                                     {"--time", [&](V v) { time = std::stod(v); }},
+                                     {"--set", [&](V v) { sets.push_back(v); }},
+                                     {"--encounters", [&](V v) { encounter_count = std::stol(v); }},
+                                     {"--first", [&](V v) { encounter_first = std::stol(v); }},
+                                     {"--trace", [&](V v) { trace = v == "1"; }},
+                                     {"--group", [&](V v) { group_target = std::stoi(v); }},
+                                     {"--still", [&](V v) { still = std::stoi(v); }},
+                                     {"--yaw", [&](V v) { yaw_deg = std::stod(v); }}});
+  if (!ok) usage();
   const bench::Setting* st = bench::find_setting(setting);
   if ((model != "reference" && model != "fast") || !st) usage();
   const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);

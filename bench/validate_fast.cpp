@@ -54,29 +54,17 @@ int run(int argc, char** argv) {
   int modules = 25;
   double time = 300;
   std::vector<std::string> sets;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) usage();
-    const std::string v = argv[++i];
-    if (a == "--model")
-      model = v;
-    else if (a == "--setting")
-      setting = v;
-    else if (a == "--first")
-      first = std::stol(v);
-    else if (a == "--count")
-      count = std::stol(v);
-    else if (a == "--out")
-      out = v;
-    else if (a == "--modules")
-      modules = std::stoi(v);
-    else if (a == "--time")
-      time = std::stod(v);
-    else if (a == "--set")
-      sets.push_back(v);
-    else
-      usage();
-  }
+  using V = const std::string&;
+  const bool ok = bench::read_flags(argc, argv, 2,
+                                    {{"--model", [&](V v) { model = v; }},
+                                     {"--setting", [&](V v) { setting = v; }},
+                                     {"--first", [&](V v) { first = std::stol(v); }},
+                                     {"--count", [&](V v) { count = std::stol(v); }},
+                                     {"--out", [&](V v) { out = v; }},
+                                     {"--modules", [&](V v) { modules = std::stoi(v); }},
+                                     {"--time", [&](V v) { time = std::stod(v); }},
+                                     {"--set", [&](V v) { sets.push_back(v); }}});
+  if (!ok) usage();
   const Setting* st = find_setting(setting);
   if ((model != "reference" && model != "fast") || !st || out.empty() || count <= 0) usage();
   std::set<std::uint64_t> done;

@@ -1,7 +1,10 @@
 #pragma once
 // The docking settings of the fast model's validation (docs/performance.md) and the scenario of one of its
-// runs, shared by bench/validate_fast.cpp and bench/fastbias_probe.cpp.
+// runs, and their "--flag value" command lines, shared by bench/validate_fast.cpp and
+// bench/fastbias_probe.cpp.
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -23,6 +26,18 @@ inline constexpr Setting kSettings[] = {
     {"S3", 0.24, 1.0, 20},  // loose: many docks
     {"S4", 0.5, 0.6, 15},   // the other d_max
 };
+
+// reads "--flag value" pairs from argv[first] on, handing each value to its flag's reader; false on a flag it
+// does not know or one without a value (the caller then prints its usage)
+using FlagReaders = std::map<std::string, std::function<void(const std::string&)>>;
+inline bool read_flags(int argc, char** argv, int first, const FlagReaders& readers) {
+  for (int i = first; i < argc; i += 2) {
+    const auto it = readers.find(argv[i]);
+    if (it == readers.end() || i + 1 >= argc) return false;
+    it->second(argv[i + 1]);
+  }
+  return true;
+}
 
 inline const Setting* find_setting(const std::string& name) {
   for (const Setting& s : kSettings)
