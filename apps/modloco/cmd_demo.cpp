@@ -227,7 +227,7 @@ bool check_folder(const fs::path& out, const json& id, bool resume) {
   return true;
 }
 
-json checks_json(const Evaluation& ev, const LocomotionParams& L, double step) {
+json checks_json(const Evaluation& ev, const LocomotionParams& L) {
   json c = {
       {"rise", {{"value", ev.max_rise}, {"max", L.max_rise}, {"unit", "m"}}},
       {"vertical_speed", {{"value", ev.max_vertical_speed}, {"max", L.max_vertical_speed}, {"unit", "m/s"}}},
@@ -237,10 +237,10 @@ json checks_json(const Evaluation& ev, const LocomotionParams& L, double step) {
       {"dock_shift", {{"value", ev.max_dock_gap}, {"max", L.max_dock_gap}, {"unit", "m"}}},
       {"solver_messages", {{"value", ev.solver_messages}, {"max", 0}}}};
   json finer = json::array();
-  for (std::size_t k = 0; k < ev.finer_distances.size(); ++k)
-    finer.push_back({{"step", step / (2 << k)}, {"distance", ev.finer_distances[k]}, {"unit", "m"}});
+  for (const Evaluation::FinerRun& r : ev.finer_runs)
+    finer.push_back({{"step", r.step}, {"distance", r.distance}, {"unit", "m"}});
   c["finer_steps"] = {{"runs", finer}, {"tolerance", L.half_step_tolerance}};
-  if (ev.finer_distances.empty())
+  if (ev.finer_runs.empty())
     c["finer_steps"]["note"] = "not run: locomotion.step_checks 0, distance at most locomotion.half_step_min, or rejected before";
   return c;
 }
@@ -501,7 +501,7 @@ int run_demo(const DemoOptions& o) {
             {"fitness", ev.fitness},
             {"accepted", !ev.rejected},
             {"reason", ev.rejected ? ev.reason : ""},
-            {"checks", checks_json(ev, s.locomotion, s.world.step)},
+            {"checks", checks_json(ev, s.locomotion)},
             {"evaluation_sim_seconds", ev.sim_seconds},
             {"recorded_run_equals_best_json", same}};
     if (!same)

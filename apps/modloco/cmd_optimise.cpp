@@ -207,12 +207,11 @@ int run_evaluate(const EvaluateOptions& o) {
   std::printf("check joint_excess %.4f rad (max %.4f)\n", ev.max_joint_excess, L.max_joint_excess);
   std::printf("check dock_shift %.5f m (max %.5f)\n", ev.max_dock_gap, L.max_dock_gap);
   std::printf("check solver_messages %d (max 0)\n", ev.solver_messages);
-  for (std::size_t k = 0; k < ev.finer_distances.size(); ++k) {
-    const double d = ev.finer_distances[k];
-    std::printf("check step/%d %.6f m at step %g s (%+.1f %% of the distance; tolerance %.0f %%)\n", 2 << k, d,
-                s.world.step / (2 << k), 100 * (d - ev.distance) / ev.distance, 100 * L.half_step_tolerance);
-  }
-  if (ev.finer_distances.empty())
+  for (const Evaluation::FinerRun& r : ev.finer_runs)
+    std::printf("check step/%.0f %.6f m at step %g s (%+.1f %% of the distance; tolerance %.0f %%)\n",
+                s.world.step / r.step, r.distance, r.step, 100 * (r.distance - ev.distance) / ev.distance,
+                100 * L.half_step_tolerance);
+  if (ev.finer_runs.empty())
     std::printf("check finer_steps not run (locomotion.step_checks %d; distance at most %.3f m or rejected before)\n",
                 L.step_checks, L.half_step_min);
   std::printf("%s%s\n", ev.rejected ? "REJECTED: " : "accepted", ev.rejected ? ev.reason.c_str() : "");

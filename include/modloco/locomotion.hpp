@@ -81,9 +81,14 @@ struct Evaluation {
   double max_joint_excess = 0;  ///< furthest any joint went beyond its limit (rad)
   double max_dock_gap = 0;      ///< furthest a docked part moved from its docked pose relative to its partner (m)
   int solver_messages = 0;      ///< ODE solver messages during the run
-  /// distances of the finer-step re-runs that ran, at step/2, step/4, ... (m; 0 for a re-run that was itself
-  /// rejected); they stop at the first that differs from `distance` by more than half_step_tolerance
-  std::vector<double> finer_distances;
+  /// one finer-step re-run: its step and the distance it covered (0 for a re-run that was itself rejected)
+  struct FinerRun {
+    double step = 0;      ///< (s)
+    double distance = 0;  ///< (m)
+  };
+  /// the finer-step re-runs that ran, at step/2, step/4, ...; they stop at the first whose distance differs from
+  /// `distance` by more than half_step_tolerance
+  std::vector<FinerRun> finer_runs;
   // what the network pre-test measured (network and phase encodings; -1 when it did not run or not to the end)
   double pretest_peak = -1;    ///< largest |x| of any oscillator over the pre-test's second half (rad)
   double pretest_growth = -1;  ///< largest amplitude A_k / sqrt(E_k) over the pre-test's second half (1)

@@ -213,7 +213,7 @@ Vec3 com_velocity(const World& w) {
   return (1 / mass) * p;
 }
 
-Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool step_checks,
+Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool check_steps,
                     GaitObserver* observer) {
   Evaluation ev;
   const LocomotionParams& L = base.locomotion;
@@ -363,7 +363,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   } else if (ev.solver_messages > 0) {
     std::snprintf(buf, sizeof buf, "solver trouble: ODE raised %d solver messages", ev.solver_messages);
     reject(buf);
-  } else if (step_checks && ev.distance > L.half_step_min) {
+  } else if (check_steps && ev.distance > L.half_step_min) {
     // a physical gait does not depend on the step: re-run at h/2, h/4, ... and compare each with the distance the
     // optimiser sees. Each finer run is compared with the full-step one, not with its neighbour, so a distance
     // that drifts a little at every halving cannot pass by small steps (docs/locomotion.md, "step-dependent").
@@ -373,11 +373,11 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
       const Evaluation again = run_once(fine, group, gait, false, nullptr);
       ev.sim_seconds += again.sim_seconds;
       const double d = again.rejected ? 0 : again.distance;
-      ev.finer_distances.push_back(d);
-      const double change = std::abs(d - ev.distance) / ev.distance;
-      if (again.rejected || change > L.half_step_tolerance) {
+      ev.finer_runs.push_back({fine.world.step, d});
+      const double change = (d - ev.distance) / ev.distance;
+      if (again.rejected || std::abs(change) > L.half_step_tolerance) {
         std::snprintf(buf, sizeof buf, "step-dependent: %.3f m at step %g s, %.3f m at step %g s (%+.0f %%)%s%s",
-                      ev.distance, base.world.step, d, fine.world.step, 100 * (d - ev.distance) / ev.distance,
+                      ev.distance, base.world.step, d, fine.world.step, 100 * change,
                       again.rejected ? ", rejected: " : "", again.rejected ? again.reason.c_str() : "");
         reject(buf);
         break;

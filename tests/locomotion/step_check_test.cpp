@@ -41,10 +41,11 @@ TEST(StepCheck, AGaitThatOnlyTheQuarterStepExposesIsRejected) {
   const SavedGait g = load_gait("chain4-step-artifact.json");
   const Evaluation ev = evaluate_genes(s, group, g.encoding, g.genes);
   EXPECT_DOUBLE_EQ(ev.distance, g.fitness);
-  ASSERT_EQ(ev.finer_distances.size(), 2u) << ev.reason;
-  EXPECT_LE(change(ev.finer_distances[0], ev.distance), s.locomotion.half_step_tolerance)
+  ASSERT_EQ(ev.finer_runs.size(), 2u) << ev.reason;
+  EXPECT_LE(change(ev.finer_runs[0].distance, ev.distance), s.locomotion.half_step_tolerance)
       << "the half step alone would have passed it";
-  EXPECT_GT(change(ev.finer_distances[1], ev.distance), s.locomotion.half_step_tolerance);
+  EXPECT_GT(change(ev.finer_runs[1].distance, ev.distance), s.locomotion.half_step_tolerance);
+  EXPECT_DOUBLE_EQ(ev.finer_runs[1].step, s.world.step / 4);
   EXPECT_TRUE(ev.rejected);
   EXPECT_EQ(ev.fitness, 0);
   EXPECT_EQ(ev.reason.rfind("step-dependent", 0), 0u) << ev.reason;
@@ -61,8 +62,8 @@ TEST(StepCheck, AnHonestOneMetreGaitKeepsItsDistanceAtEveryFinerStep) {
   EXPECT_FALSE(ev.rejected) << ev.reason;
   EXPECT_DOUBLE_EQ(ev.fitness, g.fitness);
   EXPECT_GT(ev.distance, 1.0);
-  ASSERT_EQ(ev.finer_distances.size(), 2u);
-  for (double d : ev.finer_distances) EXPECT_LT(change(d, ev.distance), 0.05) << d;
+  ASSERT_EQ(ev.finer_runs.size(), 2u);
+  for (const auto& r : ev.finer_runs) EXPECT_LT(change(r.distance, ev.distance), 0.05) << r.distance;
 }
 
 // the number of re-runs is a parameter: 0 turns the check off, and every re-run's simulated time is counted
@@ -73,10 +74,10 @@ TEST(StepCheck, TheNumberOfFinerRunsFollowsTheParameterAndTheirTimeIsCounted) {
   const SavedGait g = load_gait("chain4-step-artifact.json");
   const Evaluation off = evaluate_genes(s, group, g.encoding, g.genes);
   EXPECT_FALSE(off.rejected) << off.reason;
-  EXPECT_TRUE(off.finer_distances.empty());
+  EXPECT_TRUE(off.finer_runs.empty());
   s.locomotion.step_checks = 1;
   const Evaluation half = evaluate_genes(s, group, g.encoding, g.genes);
   EXPECT_FALSE(half.rejected) << half.reason;
-  ASSERT_EQ(half.finer_distances.size(), 1u);
+  ASSERT_EQ(half.finer_runs.size(), 1u);
   EXPECT_DOUBLE_EQ(half.sim_seconds, 2 * off.sim_seconds);
 }
