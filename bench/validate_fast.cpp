@@ -75,7 +75,7 @@ int run(int argc, char** argv) {
       try {
         const json j = json::parse(line);
         if (j.at("model") == model && j.at("setting") == setting && j.at("modules") == modules &&
-            j.at("time") == time)
+            j.at("time") == time && j.value("sets", std::vector<std::string>{}) == sets)
           done.insert(j.at("seed").get<std::uint64_t>());
       } catch (const std::exception&) {
         // a line cut by an interruption: that run is redone
@@ -99,6 +99,7 @@ int run(int argc, char** argv) {
                       {"modules", modules},
                       {"time", time},
                       {"seed", seed},
+                      {"sets", sets},
                       {"components", r.final_metrics.components},
                       {"mean_group_size", r.final_metrics.mean_group_size},
                       {"connections_per_module", r.final_metrics.mean_connections_per_module},
@@ -134,6 +135,7 @@ int analyse(int argc, char** argv) {
   std::map<std::pair<std::string, std::string>, double> cpu;
   std::map<std::pair<std::string, std::string>, int> exploded;
   std::set<std::tuple<std::string, std::string, std::uint64_t>> seen;
+  std::map<std::string, std::vector<std::string>> model_sets;  // each model's --set list, one per analysis
   std::map<std::string, std::string> label;
   for (const std::string& file : files) {
     std::ifstream in(file);
@@ -150,6 +152,12 @@ int analyse(int argc, char** argv) {
         continue;
       }
       const std::string model = j.at("model"), setting = j.at("setting");
+      const auto sets = j.value("sets", std::vector<std::string>{});
+      if (const auto [it, fresh] = model_sets.emplace(model, sets); !fresh && it->second != sets) {
+        std::fprintf(stderr, "%s: %s runs with different --set lists; analyse one variant at a time\n",
+                     file.c_str(), model.c_str());
+        return 2;
+      }
       if (!seen.insert({model, setting, j.at("seed").get<std::uint64_t>()}).second) continue;
       for (const char* m : kMetrics) values[{setting, m, model}].push_back(j.at(m).get<double>());
       cpu[{setting, model}] += j.at("cpu_s").get<double>();

@@ -4,6 +4,7 @@
 #   bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS=50] [JOBS=2]
 # environment: SETTINGS (default "S1 S2 S3 S4"), MODELS (default "reference fast"), TIME (300), MODULES (25),
 #   FIRST (0): the first run index, so that a new validation takes seeds no earlier one used (reference FIRST+1 ...)
+#   FAST_SET: space-separated key=value settings given to the fast runs only (--set), e.g. "world.fast_step=0.002"
 set -euo pipefail
 build=${1:?usage: bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS] [JOBS]}
 out=${2:?usage: bench/validate_fast.sh BUILD_DIR OUT_DIR [RUNS] [JOBS]}
@@ -19,8 +20,10 @@ worker() {
     ((k % jobs == w)) || continue
     for s in $settings; do
       for m in $models; do
+        extra=()
+        if [[ $m == fast ]]; then for kv in ${FAST_SET:-}; do extra+=(--set "$kv"); done; fi
         "$bin" run --model "$m" --setting "$s" --first "$k" --count 1 --time "${TIME:-300}" --modules "${MODULES:-25}" \
-          --out "$out/runs-$w.jsonl" > /dev/null
+          "${extra[@]}" --out "$out/runs-$w.jsonl" > /dev/null
       done
     done
   done
