@@ -5,6 +5,8 @@
 //                          [--set key=value ...]
 //   modloco_fastbias_probe --model M --encounters N [--first K] [--group K]   (paired encounters, below)
 //   modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T]         (a docked chain at rest, below)
+//   modloco_fastbias_probe --model M --windows W --alt name:model[:key=value...] ... [--seed N] [--time T]
+//                                                                        (paired windows of one run, below)
 //
 // Touch episodes: a pair of modules whose boxes touch (World::touching()), the episode ending when the pair
 // has not touched for `kGap` of simulated time, so a contact that flickers on and off counts once in either
@@ -35,6 +37,7 @@ using json = nlohmann::json;
 namespace {
 
 constexpr double kGap = 0.1;  // s without contact that ends a touch episode
+json g_sets = json::array();  // the run's --set list, recorded in every line it prints
 
 [[noreturn]] void usage() {
   std::fprintf(stderr,
@@ -42,7 +45,9 @@ constexpr double kGap = 0.1;  // s without contact that ends a touch episode
                "[--modules N] [--time T] [--set key=value ...]\n"
                "       modloco_fastbias_probe --model M --encounters N [--first K] [--group K] [--setting S] "
                "[--set ...]\n"
-               "       modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T] [--set ...]\n");
+               "       modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T] [--set ...]\n"
+               "       modloco_fastbias_probe --model M --windows W --alt name:model[:key=value...] ... "
+               "[--seed N] [--time T] [--setting S] [--set ...]\n");
   std::exit(2);
 }
 
@@ -154,6 +159,7 @@ int encounters(const Scenario& s, long first, long count, bool trace, int group)
       if (first_touch >= 0 && w.time() - last_touch > kGap) break;
     }
     const json row = {{"model", s.world.model},
+                      {"sets", g_sets},
                       {"encounter", e},
                       {"step", w.scenario().world.step},
                       {"touched", first_touch >= 0},
@@ -165,6 +171,104 @@ int encounters(const Scenario& s, long first, long count, bool trace, int group)
     std::printf("%s\n", row.dump().c_str());
   }
   std::fprintf(stderr, "cpu %.2f s\n", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
+  return 0;
+}
+
+// Paired windows: one assembly runs in model M; every W seconds (a whole number of world.canonical_interval, so
+// that the run itself is not disturbed) its state is loaded into a world of each alternative (`--alt
+// name:model[:key=value...]`: the same setting, seed and `--set`s, then the alternative's own), which runs the
+// next W seconds from the same bodies, docks, modes and wandering streams; then M continues over the same W
+// seconds. One JSON line per window: the docks each formed in it, classed by the two modules' groups at the
+// window's start (free_free, free_group, group_group), and their times (s after the window's start). The last
+// line sums the windows. A loaded world does not continue bit for bit under quickstep (it keeps solver state
+// that no state carries: docs/world-format.md), so an alternative of model M without changes is the control:
+// it differs from M only by that restart (docs/performance.md, "Paired windows").
+struct Alt {
+  std::string name, spec;
+  Scenario scenario;
+};
+
+int windows(const Scenario& base, const std::vector<Alt>& alts, double w, double time) {
+  const std::clock_t c0 = std::clock();
+  auto world = make_assembly_world(base);
+  const int n = world->module_count();
+  const double interval = base.world.canonical_interval;
+  if (!(interval > 0) || std::abs(w / interval - std::round(w / interval)) > 1e-9 || w < interval) {
+    std::fprintf(stderr, "--windows: W must be a whole multiple of world.canonical_interval (%g s)\n", interval);
+    return 2;
+  }
+  struct Tally {
+    std::map<std::string, long> kinds;
+    long more = 0, fewer = 0, differing = 0;
+    double cpu = 0;
+  };
+  Tally ref_total;
+  std::vector<Tally> alt_total(alts.size());
+  long windows_done = 0;
+  while (world->time() < time - 1e-9 && !world->exploded()) {
+    world->canonicalise();  // a no-op at a multiple of the interval: step() has just done it
+    WorldState st = world->state();
+    const double t0 = st.time;
+    const std::size_t d0 = world->docks().size();
+    const std::vector<int> group = group_ids(n, world->docks());
+    auto in_group = [&](int m) { return group[m] != m || std::count(group.begin(), group.end(), m) > 1; };
+    auto classify = [&](const std::vector<Dock>& docks, Tally& total) {
+      json kinds = json::object(), times = json::array();
+      for (std::size_t k = d0; k < docks.size(); ++k) {
+        const bool ga = in_group(docks[k].a.module), gb = in_group(docks[k].b.module);
+        const char* kind = ga && gb ? "group_group" : ga || gb ? "free_group" : "free_free";
+        kinds[kind] = kinds.value(kind, 0) + 1;
+        ++total.kinds[kind];
+        times.push_back(std::round((docks[k].time - t0) * 1e4) / 1e4);
+      }
+      return json{{"docks", static_cast<long>(docks.size() - d0)}, {"kinds", kinds}, {"times", times}};
+    };
+    json alt_rows = json::object();
+    for (std::size_t i = 0; i < alts.size(); ++i) {
+      const std::clock_t ca = std::clock();
+      WorldState sa = st;
+      sa.steps = static_cast<std::uint64_t>(std::llround(t0 / World(alts[i].scenario).scenario().world.step));
+      World other(alts[i].scenario, sa);
+      other.advance_to(t0 + w);
+      alt_total[i].cpu += static_cast<double>(std::clock() - ca) / CLOCKS_PER_SEC;
+      alt_rows[alts[i].name] = classify(other.docks(), alt_total[i]);
+      alt_rows[alts[i].name]["exploded"] = other.exploded();
+    }
+    const std::clock_t cr = std::clock();
+    world->advance_to(t0 + w);
+    ref_total.cpu += static_cast<double>(std::clock() - cr) / CLOCKS_PER_SEC;
+    const json r = classify(world->docks(), ref_total);
+    for (std::size_t i = 0; i < alts.size(); ++i) {
+      const json& a = alt_rows[alts[i].name];
+      const long dr = r["docks"].get<long>(), da = a["docks"].get<long>();
+      alt_total[i].more += da > dr;
+      alt_total[i].fewer += da < dr;
+      alt_total[i].differing += a["times"] != r["times"];
+    }
+    ++windows_done;
+    std::printf("%s\n", json{{"t", t0}, {"ref", r}, {"alts", alt_rows}}.dump().c_str());
+  }
+  json alt_sum = json::object();
+  for (std::size_t i = 0; i < alts.size(); ++i)
+    alt_sum[alts[i].name] = {{"docks", alt_total[i].kinds},
+                             {"windows_more", alt_total[i].more},
+                             {"windows_fewer", alt_total[i].fewer},
+                             {"windows_differing", alt_total[i].differing},
+                             {"cpu_s", alt_total[i].cpu}};
+  json specs = json::object();
+  for (const Alt& a : alts) specs[a.name] = a.spec;
+  const json sum = {{"summary", true},
+                    {"model", base.world.model},
+                    {"sets", g_sets},
+                    {"alt_specs", specs},
+                    {"seed", base.assembly.seed},
+                    {"window", w},
+                    {"windows", windows_done},
+                    {"ref", {{"docks", ref_total.kinds}, {"cpu_s", ref_total.cpu}}},
+                    {"alts", alt_sum},
+                    {"exploded", world->exploded()},
+                    {"cpu_s", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC}};
+  std::printf("%s\n", sum.dump().c_str());
   return 0;
 }
 
@@ -202,6 +306,7 @@ int still_chain(const Scenario& s, int chain, double time, double yaw) {
     turn.add(std::abs(std::remainder(heading(b) - heading(from[m]), 2 * kPi)) / span);
   }
   const json row = {{"model", s.world.model},
+                    {"sets", g_sets},
                     {"chain", chain},
                     {"yaw", yaw},
                     {"time", time},
@@ -228,6 +333,8 @@ int main(int argc, char** argv) {
   int group_target = 0;
   int still = 0;
   double yaw_deg = 0;
+  double window = 0;
+  std::vector<std::string> alt_specs;
   using V = const std::string&;
   const bool ok = bench::read_flags(argc, argv, 1,
                                     {{"--model", [&](V v) { model = v; }},
@@ -241,13 +348,35 @@ int main(int argc, char** argv) {
                                      {"--trace", [&](V v) { trace = v == "1"; }},
                                      {"--group", [&](V v) { group_target = std::stoi(v); }},
                                      {"--still", [&](V v) { still = std::stoi(v); }},
-                                     {"--yaw", [&](V v) { yaw_deg = std::stod(v); }}});
+                                     {"--yaw", [&](V v) { yaw_deg = std::stod(v); }},
+                                     {"--windows", [&](V v) { window = std::stod(v); }},
+                                     {"--alt", [&](V v) { alt_specs.push_back(v); }}});
   if (!ok) usage();
+  g_sets = sets;
   const bench::Setting* st = bench::find_setting(setting);
   if ((model != "reference" && model != "fast") || !st) usage();
   const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
   if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace, group_target);
   if (still > 0) return still_chain(s, still, time, yaw_deg * kPi / 180);
+  if (window > 0) {
+    // name:model[:key=value...]
+    std::vector<Alt> alts;
+    for (const std::string& spec : alt_specs) {
+      std::vector<std::string> parts;
+      for (std::size_t from = 0;;) {
+        const std::size_t colon = spec.find(':', from);
+        parts.push_back(spec.substr(from, colon - from));
+        if (colon == std::string::npos) break;
+        from = colon + 1;
+      }
+      if (parts.size() < 2 || parts[0].empty() || (parts[1] != "reference" && parts[1] != "fast")) usage();
+      std::vector<std::string> all = sets;
+      all.insert(all.end(), parts.begin() + 2, parts.end());
+      alts.push_back({parts[0], spec, bench::validation_scenario(parts[1], *st, modules, time, seed, all)});
+    }
+    if (alts.empty()) usage();
+    return windows(s, alts, window, time);
+  }
 
   const std::clock_t c0 = std::clock();
   auto world = make_assembly_world(s);
@@ -411,6 +540,7 @@ int main(int argc, char** argv) {
   json minutes = json::array();
   for (const Mean& m : speed_by_minute) minutes.push_back(m.out());
   const json row = {{"model", model},
+                    {"sets", g_sets},
                     {"setting", setting},
                     {"seed", seed},
                     {"modules", modules},

@@ -96,7 +96,7 @@ struct GeomTag {
 };
 
 struct ModuleBodies {
-  std::array<dBodyID, kParts> body{};   // fast model: no wheel bodies (the wheel geoms ride on the long part)
+  std::array<dBodyID, kParts> body{};   // driven wheels: no wheel bodies (their geoms ride on the long part)
   std::array<dGeomID, kParts> geom{};
   std::array<GeomTag, kParts> tag{};
   dJointID joint = nullptr;             // universal joint long <-> short, with the stops
@@ -128,6 +128,8 @@ static std::pair<double, double> same_spring_at(double erp, double cfm, double h
 static Scenario effective_scenario(const Scenario& s) {
   if (s.world.model != "reference" && s.world.model != "fast")
     throw std::invalid_argument("world.model: '" + s.world.model + "' is not \"reference\" or \"fast\"");
+  if (s.world.fast_wheels != "driven" && s.world.fast_wheels != "bodies")
+    throw std::invalid_argument("world.fast_wheels: '" + s.world.fast_wheels + "' is not \"driven\" or \"bodies\"");
   Scenario e = s;
   if (s.world.model == "fast") {
     if (s.world.solver == "quickstep") {
@@ -144,6 +146,7 @@ static Scenario effective_scenario(const Scenario& s) {
 struct World::Impl {
   Scenario sc;
   bool fast = false;         // world.model == "fast"
+  bool driven = false;       // fast model with world.fast_wheels "driven": no wheel bodies, driven wheel contacts
   double box_erp = 0, box_cfm = 0;  // ERP and CFM of contacts between two modules' boxes
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
@@ -174,7 +177,8 @@ struct World::Impl {
   std::map<dBodyID, Quat> given_q;
   std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
-  explicit Impl(const Scenario& s) : sc(effective_scenario(s)), fast(sc.world.model == "fast") {
+  explicit Impl(const Scenario& s)
+      : sc(effective_scenario(s)), fast(sc.world.model == "fast"), driven(fast && sc.world.fast_wheels == "driven") {
     std::tie(box_erp, box_cfm) = std::pair{sc.world.contact_erp, sc.world.contact_cfm};
     if (fast && sc.world.fast_box_contacts_scaled)
       std::tie(box_erp, box_cfm) = same_spring_at(s.world.contact_erp, s.world.contact_cfm, s.world.step, sc.world.step);
@@ -253,7 +257,7 @@ struct World::Impl {
     const ModuleParams& m = sc.module;
     mb->st.id = id;
     mb->st.legs = legs;
-    const int nparts = legs && !fast ? 4 : 2;
+    const int nparts = legs && !driven ? 4 : 2;
     for (int i = 0; i < nparts; ++i) {
       const Part p = static_cast<Part>(i);
       dBodyID b = dBodyCreate(world);
@@ -267,7 +271,7 @@ struct World::Impl {
         dMassSetCylinderTotal(&mass, m.wheel_mass, 3, m.wheel_radius, m.wheel_width);
         g = dCreateCylinder(space, m.wheel_radius, m.wheel_width);
       }
-      if (i == 0 && legs && fast) add_wheel_mass(mass);
+      if (i == 0 && legs && driven) add_wheel_mass(mass);
       dBodySetMass(b, &mass);
       dGeomSetBody(g, b);
       set_category(g, i < 2 ? kCatBox : kCatWheel);
@@ -277,7 +281,7 @@ struct World::Impl {
       mb->body[i] = b;
       mb->geom[i] = g;
     }
-    if (legs && fast) {
+    if (legs && driven) {
       // the wheels as spheres fixed to the long part, touching the ground where the wheels would; their
       // contacts carry the wheel speed (collide())
       const Pose lp = canonical(Part::long_part, legs);
@@ -306,7 +310,7 @@ struct World::Impl {
     for (int param : {dParamHiStop, dParamHiStop2}) dJointSetUniversalParam(mb->joint, param, m.joint_limit);
     for (int param : {dParamBounce, dParamBounce2}) dJointSetUniversalParam(mb->joint, param, m.joint_stop_bounce);
     mb->motor = make_motor(world, mb->body[0], mb->body[1], {0, 0, 1}, {0, 1, 0});
-    if (legs && !fast) {
+    if (legs && !driven) {
       for (int w = 0; w < 2; ++w) {
         dJointID h = dJointCreateHinge(world, nullptr);
         dJointAttach(h, mb->body[0], mb->body[2 + w]);
@@ -377,7 +381,7 @@ struct World::Impl {
     } else if (s.mode == Mode::external) {
       wheel = s.wheel_speed;
     }
-    if (s.legs && fast) {
+    if (s.legs && driven) {
       mb.wheel_cmd = wheel;
     } else if (s.legs) {
       for (int w = 0; w < 2; ++w) {
@@ -494,10 +498,10 @@ struct World::Impl {
     // fast model: a wheel's ground contact is a surface of the long part that runs backwards at the rim speed,
     // along the module's heading in the contact plane: friction drives the module as the turning wheel would
     const GeomTag* wt = t1->part >= Part::wheel_left ? t1 : t2;
-    const bool driven = fast && wheel;
+    const bool drive = driven && wheel;
     Vec3 heading{0, 0, 0};
     double rim = 0;
-    if (driven) {
+    if (drive) {
       const ModuleBodies& mb = *mods[wt->module];
       heading = rotate(q4(dBodyGetQuaternion(mb.body[0])), {1, 0, 0});
       rim = mb.wheel_cmd[wt->part == Part::wheel_left ? 0 : 1] * sc.module.wheel_radius;
@@ -512,7 +516,7 @@ struct World::Impl {
       // two modules' boxes: the contact that decides docking, kept as stiff as the reference's (box_erp/cfm)
       c.surface.soft_erp = env || wheel ? sc.world.contact_erp : box_erp;
       c.surface.soft_cfm = env || wheel ? sc.world.contact_cfm : box_cfm;
-      if (driven) {
+      if (drive) {
         // in the friction directions ODE picks itself (dPlaneSpace, as for the reference's wheel contacts), so
         // the friction pyramid lies as it does there
         dVector3 d1, d2;
@@ -718,7 +722,7 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
   Impl& I = *impl_;
   for (const ModuleState& ms : st.modules) {
     ModuleBodies& mb = I.create_module(ms.legs);
-    const int n = ms.legs && !I.fast ? kParts : 2;  // the fast model has no wheel bodies: their states are ignored
+    const int n = ms.legs && !I.driven ? kParts : 2;  // driven wheels have no bodies: their states are ignored
     for (int i = 0; i < n; ++i) {
       Impl::set_pose(mb.body[i], ms.bodies[i].pose);
       I.given_q[mb.body[i]] = ms.bodies[i].pose.q;
@@ -871,13 +875,13 @@ void World::set_wheel_speed(int m, int wheel, double speed) { impl_->mods.at(m)-
 double World::wheel_command(int m, int wheel) const {
   const ModuleBodies& mb = *impl_->mods.at(m);
   if (!mb.st.legs) return 0.0;
-  return impl_->fast ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
+  return impl_->driven ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
 }
 
 BodyState World::body(int m, Part p) const {
   const ModuleBodies& mb = *impl_->mods.at(m);
   dBodyID b = mb.body.at(static_cast<int>(p));
-  if (!b && mb.st.legs && impl_->fast) return impl_->wheel_state(mb, p);
+  if (!b && mb.st.legs && impl_->driven) return impl_->wheel_state(mb, p);
   if (!b) throw std::out_of_range("module " + std::to_string(m) + " has no wheels");
   return impl_->body_state(b);
 }
@@ -967,7 +971,7 @@ WorldState World::state() const {
   for (const auto& mb : I.mods) {
     ModuleState ms = mb->st;
     for (int i = 0; i < kParts; ++i) {
-      if (!mb->body[i] && mb->st.legs && I.fast) ms.bodies[i] = I.wheel_state(*mb, static_cast<Part>(i));
+      if (!mb->body[i] && mb->st.legs && I.driven) ms.bodies[i] = I.wheel_state(*mb, static_cast<Part>(i));
       if (!mb->body[i]) continue;
       ms.bodies[i] = I.body_state(mb->body[i]);
       if (auto g = I.given_q.find(mb->body[i]); g != I.given_q.end()) ms.bodies[i].pose.q = g->second;
@@ -986,7 +990,7 @@ dSpaceID WorldAccess::ode_space(World& w) { return w.impl_->space; }
 dSpaceID WorldAccess::env_space(World& w) { return w.impl_->env_space; }
 double WorldAccess::wheel_surface_speed(World& w, dGeomID g) {
   const auto* t = static_cast<const GeomTag*>(dGeomGetData(g));
-  if (!w.impl_->fast || t->module < 0 || t->part < Part::wheel_left) return 0;
+  if (!w.impl_->driven || t->module < 0 || t->part < Part::wheel_left) return 0;
   const ModuleBodies& mb = *w.impl_->mods[t->module];
   return mb.wheel_cmd[t->part == Part::wheel_left ? 0 : 1] * w.impl_->sc.module.wheel_radius;
 }

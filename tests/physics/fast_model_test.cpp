@@ -70,6 +70,35 @@ TEST(FastModel, WheelsAreContactsOnTheLongPart) {
   EXPECT_NEAR(w.body(0, Part::wheel_right).pose.pos[2], m.wheel_radius, 1e-12);
 }
 
+// world.fast_wheels = "bodies" keeps the reference's wheel bodies on motor hinges inside the fast model (its
+// broad phase, step and contacts otherwise), so the fast model's pieces can be judged one at a time
+TEST(FastModel, WheelBodiesCanBeKeptAndBadWheelsAreRefused) {
+  // at the reference's step and iterations (wheel bodies need the short step: at 10 ms they barely roll)
+  auto roll = [](const std::string& model) {
+    Scenario s = quiet(model);
+    s.world.fast_wheels = "bodies";
+    s.world.fast_step = s.world.step;
+    s.world.fast_iterations = s.world.iterations;
+    World w(s);
+    w.add_module(0, 0, 0, true, Mode::external);
+    EXPECT_EQ(w.body_count(), 4);
+    w.set_wheel_speed(0, 0, 3);
+    w.set_wheel_speed(0, 1, 3);
+    w.advance_to(1.0);
+    EXPECT_DOUBLE_EQ(w.wheel_command(0, 0), 3);
+    EXPECT_GT(std::abs(w.body(0, Part::wheel_left).angvel[1]), 1);  // the wheel bodies turn
+    return w.body(0, Part::long_part).pose.pos[0];
+  };
+  const double fast = roll("fast"), reference = roll("reference");
+  RecordProperty("fast_m", std::to_string(fast));
+  RecordProperty("reference_m", std::to_string(reference));
+  EXPECT_GT(reference, 0.02);
+  EXPECT_NEAR(fast, reference, 0.05 * reference);  // only the broad phase differs
+  Scenario s = quiet("fast");
+  s.world.fast_wheels = "spheres";
+  EXPECT_THROW(World bad(s), std::invalid_argument);
+}
+
 // the driven contacts move the module as the wheel motors do: at the rim speed, forwards for a positive
 // speed, turning on the spot for opposite speeds
 TEST(FastModel, DrivenWheelsMoveTheModuleAtTheRimSpeed) {
