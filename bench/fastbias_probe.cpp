@@ -188,7 +188,7 @@ struct Alt {
   Scenario scenario;
 };
 
-int windows(const Scenario& base, const std::vector<Alt>& alts, double w, double time) {
+int windows(const Scenario& base, const std::string& setting, const std::vector<Alt>& alts, double w, double time) {
   const std::clock_t c0 = std::clock();
   auto world = make_assembly_world(base);
   const int n = world->module_count();
@@ -206,7 +206,9 @@ int windows(const Scenario& base, const std::vector<Alt>& alts, double w, double
   std::vector<Tally> alt_total(alts.size());
   long windows_done = 0;
   while (world->time() < time - 1e-9 && !world->exploded()) {
-    world->canonicalise();  // a no-op at a multiple of the interval: step() has just done it
+    // a no-op at a multiple of the interval, where step() has just done it; at the start it would change the
+    // run's first bits and make it differ from the same seed's run elsewhere (modloco_validate_fast run)
+    if (world->steps() > 0) world->canonicalise();
     WorldState st = world->state();
     const double t0 = st.time;
     const std::size_t d0 = world->docks().size();
@@ -260,6 +262,12 @@ int windows(const Scenario& base, const std::vector<Alt>& alts, double w, double
   const json sum = {{"summary", true},
                     {"model", base.world.model},
                     {"sets", g_sets},
+                    {"setting", setting},
+                    {"modules", n},
+                    {"time", time},
+                    {"d_max_cm", base.dock.d_max_cm},
+                    {"l_max_cm", base.dock.l_max_cm},
+                    {"delta_max_deg", base.dock.delta_max_deg},
                     {"alt_specs", specs},
                     {"seed", base.assembly.seed},
                     {"window", w},
@@ -375,7 +383,7 @@ int main(int argc, char** argv) {
       alts.push_back({parts[0], spec, bench::validation_scenario(parts[1], *st, modules, time, seed, all)});
     }
     if (alts.empty()) usage();
-    return windows(s, alts, window, time);
+    return windows(s, setting, alts, window, time);
   }
 
   const std::clock_t c0 = std::clock();

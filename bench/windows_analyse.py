@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
 """Sums the paired windows of `modloco_fastbias_probe --windows` (docs/performance.md, "Paired windows").
 
-usage: bench/windows_analyse.py FILE.jsonl ...   (one file per run; unfinished runs are skipped)
+usage: bench/windows_analyse.py [--rows OUT [--assume S:D:L:DELTA:MODULES:TIME]] FILE.jsonl ...
+       (one file per run; unfinished runs are skipped)
 
 For each alternative: its docks against the run's own over the same windows (by kind), the windows in which
 it docked more / fewer (with an exact two-sided sign test), and the mean per-run difference with its standard
 error and Student's t over the runs (a run's windows share one trajectory, so the run is the unit).
+
+--rows OUT appends each run's own trajectory, a whole run of its model, to OUT as a `modloco_validate_fast run`
+row, for `modloco_validate_fast analyse`: docks as counted, components = modules - docks (the dock graph is a
+forest), mean group size = modules / components, connections per module = 2 docks / modules. Files written
+before the probe recorded its setting in the summary need --assume (e.g. S2:0.24:0.2:4:25:300).
 """
 import json
 import math
+import os
 import sys
 
 
@@ -21,7 +28,27 @@ def sign_test(more, fewer):
     return min(1.0, 2 * tail)
 
 
-def main(paths):
+def write_rows(runs, out, assume):
+    with open(out, "a") as f:
+        for p, _, s in runs:
+            if "setting" in s:
+                setting, d, l, delta = s["setting"], s["d_max_cm"], s["l_max_cm"], s["delta_max_deg"]
+                modules, time = s["modules"], s["time"]
+            elif assume:
+                setting, d, l, delta, modules, time = assume
+            else:
+                sys.exit(f"{p}: no setting in its summary; give --assume")
+            docks = sum(s["ref"]["docks"].values())
+            components = modules - docks
+            row = {"model": s["model"], "setting": setting, "seed": s["seed"], "modules": modules, "time": time,
+                   "sets": s.get("sets", []), "d_max_cm": d, "l_max_cm": l, "delta_max_deg": delta,
+                   "docks": docks, "components": components, "mean_group_size": modules / components,
+                   "connections_per_module": 2 * docks / modules, "cpu_s": s["ref"]["cpu_s"],
+                   "exploded": s["exploded"], "source": "modloco_fastbias_probe --windows " + os.path.basename(p)}
+            f.write(json.dumps(row, sort_keys=True) + "\n")
+
+
+def main(paths, rows=None, assume=None):
     runs = []
     for p in paths:
         with open(p) as f:
@@ -69,7 +96,24 @@ def main(paths):
         print(f"  per run: {mean:+.2f} docks, sd {sd:.2f}, se {se:.2f}, t {t:+.2f} (df {n - 1})")
 
 
+    if rows:
+        write_rows(runs, rows, assume)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
+    args = sys.argv[1:]
+    rows = assume = None
+    while args and args[0].startswith("--"):
+        if args[0] == "--rows" and len(args) > 1:
+            rows, args = args[1], args[2:]
+        elif args[0] == "--assume" and len(args) > 1:
+            a = args[1].split(":")
+            if len(a) != 6:
+                sys.exit(__doc__)
+            assume = (a[0], float(a[1]), float(a[2]), float(a[3]), int(a[4]), float(a[5]))
+            args = args[2:]
+        else:
+            sys.exit(__doc__)
+    if not args:
         sys.exit(__doc__)
-    main(sys.argv[1:])
+    main(args, rows, assume)

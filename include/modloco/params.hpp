@@ -55,9 +55,9 @@ struct WorldParams {
   int fast_iterations = 10;         ///< quickstep iterations of the fast model
   int fast_max_contacts = 4;        ///< contact points kept per colliding pair of geoms in the fast model
   std::string fast_wheels = "driven";  ///< fast model's wheels: "driven" (spheres on the long part whose ground
-                                       ///< contacts carry the rim speed) or "bodies" (the reference's wheel
-                                       ///< bodies on motor hinges), for bisecting the fast model's bias
-                                       ///< (docs/performance.md, "Paired windows")
+                                       ///< contacts carry the rim speed), "cylinders" (the same with the wheels'
+                                       ///< cylinders) or "bodies" (the reference's wheel bodies on motor hinges),
+                                       ///< for bisecting the fast model's bias (docs/performance.md)
   bool fast_box_contacts_scaled = false; ///< fast model: contacts between two modules' boxes get the ERP and CFM
                                          ///< that give, at the fast step, the spring and damper contact_erp and
                                          ///< contact_cfm give at `step` (docs/performance.md, "Why the fast model

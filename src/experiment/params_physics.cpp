@@ -58,7 +58,8 @@ void register_physics_params(ParamRegistry& r) {
   r.add("world.fast_max_contacts", &S::world, &WorldParams::fast_max_contacts, 1, 64, "",
         "contact points per geom pair in the fast model");
   r.add("world.fast_wheels", &S::world, &WorldParams::fast_wheels, 0, 0, "",
-        "fast model's wheels: \"driven\" (spheres, driven contacts) or \"bodies\" (the reference's wheel bodies)");
+        "fast model's wheels: \"driven\" (spheres, driven contacts), \"cylinders\" (driven cylinders) or "
+        "\"bodies\" (the reference's wheel bodies)");
   r.add("world.fast_box_contacts_scaled", &S::world, &WorldParams::fast_box_contacts_scaled, 0, 1, "",
         "fast model: module-module contacts keep the reference's spring and damper at the fast step");
 

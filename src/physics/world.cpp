@@ -128,8 +128,9 @@ static std::pair<double, double> same_spring_at(double erp, double cfm, double h
 static Scenario effective_scenario(const Scenario& s) {
   if (s.world.model != "reference" && s.world.model != "fast")
     throw std::invalid_argument("world.model: '" + s.world.model + "' is not \"reference\" or \"fast\"");
-  if (s.world.fast_wheels != "driven" && s.world.fast_wheels != "bodies")
-    throw std::invalid_argument("world.fast_wheels: '" + s.world.fast_wheels + "' is not \"driven\" or \"bodies\"");
+  if (s.world.fast_wheels != "driven" && s.world.fast_wheels != "cylinders" && s.world.fast_wheels != "bodies")
+    throw std::invalid_argument("world.fast_wheels: '" + s.world.fast_wheels +
+                                "' is not \"driven\", \"cylinders\" or \"bodies\"");
   Scenario e = s;
   if (s.world.model == "fast") {
     if (s.world.solver == "quickstep") {
@@ -146,7 +147,7 @@ static Scenario effective_scenario(const Scenario& s) {
 struct World::Impl {
   Scenario sc;
   bool fast = false;         // world.model == "fast"
-  bool driven = false;       // fast model with world.fast_wheels "driven": no wheel bodies, driven wheel contacts
+  bool driven = false;       // fast model, world.fast_wheels not "bodies": no wheel bodies, driven wheel contacts
   double box_erp = 0, box_cfm = 0;  // ERP and CFM of contacts between two modules' boxes
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
@@ -178,7 +179,7 @@ struct World::Impl {
   std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
   explicit Impl(const Scenario& s)
-      : sc(effective_scenario(s)), fast(sc.world.model == "fast"), driven(fast && sc.world.fast_wheels == "driven") {
+      : sc(effective_scenario(s)), fast(sc.world.model == "fast"), driven(fast && sc.world.fast_wheels != "bodies") {
     std::tie(box_erp, box_cfm) = std::pair{sc.world.contact_erp, sc.world.contact_cfm};
     if (fast && sc.world.fast_box_contacts_scaled)
       std::tie(box_erp, box_cfm) = same_spring_at(s.world.contact_erp, s.world.contact_cfm, s.world.step, sc.world.step);
@@ -282,15 +283,22 @@ struct World::Impl {
       mb->geom[i] = g;
     }
     if (legs && driven) {
-      // the wheels as spheres fixed to the long part, touching the ground where the wheels would; their
-      // contacts carry the wheel speed (collide())
+      // the wheels as spheres (or, world.fast_wheels "cylinders", the wheels' cylinders) fixed to the long
+      // part, touching the ground where the wheels would; their contacts carry the wheel speed (collide())
       const Pose lp = canonical(Part::long_part, legs);
+      const bool cylinders = sc.world.fast_wheels == "cylinders";
       for (int w = 2; w < 4; ++w) {
         const Part p = static_cast<Part>(w);
-        dGeomID g = dCreateSphere(space, m.wheel_radius);
+        dGeomID g = cylinders ? dCreateCylinder(space, m.wheel_radius, m.wheel_width)
+                              : dCreateSphere(space, m.wheel_radius);
         dGeomSetBody(g, mb->body[0]);
-        const Vec3 off = canonical(p, legs).pos - lp.pos;
+        const Pose c = canonical(p, legs);
+        const Vec3 off = c.pos - lp.pos;
         dGeomSetOffsetPosition(g, off[0], off[1], off[2]);
+        if (cylinders) {
+          const dQuaternion q = {c.q[0], c.q[1], c.q[2], c.q[3]};  // the long part's canonical pose is unturned
+          dGeomSetOffsetQuaternion(g, q);
+        }
         set_category(g, kCatWheel);
         mb->tag[w] = {id, p};
         dGeomSetData(g, &mb->tag[w]);

@@ -101,9 +101,13 @@ TEST(FastModel, WheelBodiesCanBeKeptAndBadWheelsAreRefused) {
 
 // the driven contacts move the module as the wheel motors do: at the rim speed, forwards for a positive
 // speed, turning on the spot for opposite speeds
-TEST(FastModel, DrivenWheelsMoveTheModuleAtTheRimSpeed) {
+class DrivenWheels : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DrivenWheels, MoveTheModuleAtTheRimSpeed) {
   const ModuleParams m;
-  World w(quiet("fast"));
+  Scenario fast = quiet("fast");
+  fast.world.fast_wheels = GetParam();
+  World w(fast);
   w.add_module(0, 0, 0, true, Mode::external);
   w.set_wheel_speed(0, 0, 3);
   w.set_wheel_speed(0, 1, 3);
@@ -116,7 +120,7 @@ TEST(FastModel, DrivenWheelsMoveTheModuleAtTheRimSpeed) {
   EXPECT_GT(b.pose.pos[0], 0.5 * 3 * m.wheel_radius);
   EXPECT_NEAR(b.pose.pos[1], 0, 0.003);
 
-  World spin(quiet("fast"));
+  World spin(fast);
   spin.add_module(0, 0, 0, true, Mode::external);
   spin.set_wheel_speed(0, 0, -3);  // left backwards, right forwards: turns left (counter-clockwise)
   spin.set_wheel_speed(0, 1, 3);
@@ -131,6 +135,9 @@ TEST(FastModel, DrivenWheelsMoveTheModuleAtTheRimSpeed) {
   const Vec3 axle = compose(lp, {{m.wheel_axle_x, 0, 0}, {1, 0, 0, 0}}).pos;
   EXPECT_LT(std::hypot(axle[0] - m.wheel_axle_x, axle[1]), 0.005);
 }
+
+// spheres (the default) and the wheels' own cylinders, both fixed to the long part
+INSTANTIATE_TEST_SUITE_P(FastModel, DrivenWheels, ::testing::Values("driven", "cylinders"));
 
 TEST(FastModel, FreeWandererKeepsTheReferenceSpeed) {
   // both models: one wanderer driving straight at wander.avg_speed, its speed after a second of settling
