@@ -2,7 +2,7 @@
 """Sums the paired windows of `modloco_fastbias_probe --windows` (docs/performance.md, "Paired windows").
 
 usage: bench/windows_analyse.py [--rows OUT [--assume S:D:L:DELTA:MODULES:TIME]] FILE.jsonl ...
-       (one file per run; unfinished runs are skipped)
+       (one file per run, plain or gzipped; unfinished runs are skipped)
 
 For each alternative: its docks against the run's own over the same windows (by kind), the windows in which
 it docked more / fewer (with an exact two-sided sign test), and the mean per-run difference with its standard
@@ -13,6 +13,7 @@ row, for `modloco_validate_fast analyse`: docks as counted, components = modules
 forest), mean group size = modules / components, connections per module = 2 docks / modules. Files written
 before the probe recorded its setting in the summary need --assume (e.g. S2:0.24:0.2:4:25:300).
 """
+import gzip
 import json
 import math
 import os
@@ -44,14 +45,14 @@ def write_rows(runs, out, assume):
                    "sets": s.get("sets", []), "d_max_cm": d, "l_max_cm": l, "delta_max_deg": delta,
                    "docks": docks, "components": components, "mean_group_size": modules / components,
                    "connections_per_module": 2 * docks / modules, "cpu_s": s["ref"]["cpu_s"],
-                   "exploded": s["exploded"], "source": "modloco_fastbias_probe --windows " + os.path.basename(p)}
+                   "exploded": s["exploded"], "source": "modloco_fastbias_probe --windows, " + os.path.basename(p)}
             f.write(json.dumps(row, sort_keys=True) + "\n")
 
 
 def main(paths, rows=None, assume=None):
     runs = []
     for p in paths:
-        with open(p) as f:
+        with (gzip.open(p, "rt") if p.endswith(".gz") else open(p)) as f:
             lines = [json.loads(line) for line in f if line.strip()]
         if not lines or not lines[-1].get("summary"):
             print(f"{p}: no summary line (unfinished), skipped", file=sys.stderr)
