@@ -204,6 +204,8 @@ int windows(const Scenario& base, const std::string& setting, const std::vector<
   };
   Tally ref_total;
   std::vector<Tally> alt_total(alts.size());
+  std::vector<double> alt_step;  // the step each alternative takes (the fast model's own, with quickstep)
+  for (const Alt& a : alts) alt_step.push_back(World(a.scenario).scenario().world.step);
   long windows_done = 0;
   while (world->time() < time - 1e-9 && !world->exploded()) {
     // a no-op at a multiple of the interval, where step() has just done it; at the start it would change the
@@ -229,7 +231,7 @@ int windows(const Scenario& base, const std::string& setting, const std::vector<
     for (std::size_t i = 0; i < alts.size(); ++i) {
       const std::clock_t ca = std::clock();
       WorldState sa = st;
-      sa.steps = static_cast<std::uint64_t>(std::llround(t0 / World(alts[i].scenario).scenario().world.step));
+      sa.steps = static_cast<std::uint64_t>(std::llround(t0 / alt_step[i]));
       World other(alts[i].scenario, sa);
       other.advance_to(t0 + w);
       alt_total[i].cpu += static_cast<double>(std::clock() - ca) / CLOCKS_PER_SEC;

@@ -65,12 +65,12 @@ def main(paths, rows=None, assume=None):
     print(f"{len(runs)} runs, {sum(len(w) for _, w, _ in runs)} windows of {runs[0][2]['window']} s; "
           f"model {runs[0][2]['model']}, {ref_cpu:.1f} CPU s a run")
     for name in names:
-        have = [(w, s) for _, w, s in runs if name in s["alts"]]
+        have = [s for _, _, s in runs if name in s["alts"]]
         kinds = {}
         diffs = []
         more = fewer = differ = 0
         cpu = 0.0
-        for windows, s in have:
+        for s in have:
             a = s["alts"][name]
             cpu += a["cpu_s"]
             more += a["windows_more"]
@@ -87,7 +87,7 @@ def main(paths, rows=None, assume=None):
         t = mean / se if n > 1 and se > 0 else float("nan")
         ref_sum = sum(r for r, _ in kinds.values())
         alt_sum = sum(a for _, a in kinds.values())
-        spec = have[0][1].get("alt_specs", {}).get(name, name)
+        spec = have[0].get("alt_specs", {}).get(name, name)
         print(f"\n{name} ({spec}), {n} runs, {cpu / n:.1f} CPU s a run")
         print(f"  docks: run {ref_sum}, {name} {alt_sum} ({(alt_sum - ref_sum) / max(ref_sum, 1) * 100:+.1f} %)")
         for k in sorted(kinds):
@@ -95,8 +95,6 @@ def main(paths, rows=None, assume=None):
         print(f"  windows with more / fewer docks: {more} / {fewer}, sign test p {sign_test(more, fewer):.3g}; "
               f"windows whose dock times differ: {differ}")
         print(f"  per run: {mean:+.2f} docks, sd {sd:.2f}, se {se:.2f}, t {t:+.2f} (df {n - 1})")
-
-
     if rows:
         write_rows(runs, rows, assume)
 
