@@ -5,6 +5,7 @@
 //                          [--set key=value ...]
 //   modloco_fastbias_probe --model M --encounters N [--first K] [--group K]   (paired encounters, below)
 //   modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T]         (a docked chain at rest, below)
+//   modloco_fastbias_probe --model M --turn 1 [--time T]                      (one module turning, below)
 //   modloco_fastbias_probe --model M --windows W --alt name:model[:key=value...] ... [--seed N] [--time T]
 //                                                                        (paired windows of one run, below)
 //
@@ -46,6 +47,7 @@ json g_sets = json::array();  // the run's --set list, recorded in every line it
                "       modloco_fastbias_probe --model M --encounters N [--first K] [--group K] [--setting S] "
                "[--set ...]\n"
                "       modloco_fastbias_probe --model M --still N [--yaw DEG] [--time T] [--set ...]\n"
+               "       modloco_fastbias_probe --model M --turn 1 [--time T] [--set ...]\n"
                "       modloco_fastbias_probe --model M --windows W --alt name:model[:key=value...] ... "
                "[--seed N] [--time T] [--setting S] [--set ...]\n");
   std::exit(2);
@@ -330,6 +332,61 @@ int still_chain(const Scenario& s, int chain, double time, double yaw) {
   return 0;
 }
 
+// One module alone, its wheels held at fixed rim speeds (mean `kMean`, the wanderers' starting speed, and a
+// difference from 0 to wander.max_difference): after `kSettle` s, its yaw rate and speed over the rest of
+// `time`, against the rates of wheels that roll without slipping (difference / track, mean). One JSON line per
+// difference. A sharp, cheap view of how each model turns a wanderer.
+int turning(const Scenario& s, double time) {
+  constexpr double kSettle = 1, kMean = 0.05;
+  const ModuleParams& mp = s.module;
+  const double track = mp.width + 2 * mp.wheel_gap + mp.wheel_width;
+  for (int k = 0; k <= 5; ++k) {
+    const double diff = k * s.wander.max_difference / 5;
+    const std::clock_t c0 = std::clock();
+    World w(s);
+    w.add_module(0, 0, 0, true, Mode::external);
+    w.set_mode(0, Mode::external);
+    const double left = kMean - diff / 2, right = kMean + diff / 2;  // right faster: turns left (+yaw)
+    w.set_wheel_speed(0, 0, left / mp.wheel_radius);
+    w.set_wheel_speed(0, 1, right / mp.wheel_radius);
+    const double dt = w.scenario().world.step;
+    BodyState from;
+    bool started = false;
+    double yaw = 0, last = 0, path = 0;
+    Vec3 prev{0, 0, 0};
+    while (w.time() < time - dt / 2 && !w.exploded()) {
+      w.step();
+      const BodyState b = w.body(0, Part::long_part);
+      if (!started && w.time() >= kSettle - dt / 2) {
+        started = true;
+        from = b;
+        last = heading(b);
+        prev = b.pose.pos;
+      } else if (started) {
+        yaw += std::remainder(heading(b) - last, 2 * kPi);
+        last = heading(b);
+        const Vec3 d = b.pose.pos - prev;
+        path += std::hypot(d[0], d[1]);
+        prev = b.pose.pos;
+      }
+    }
+    const double span = w.time() - kSettle;
+    const json row = {{"model", s.world.model},
+                      {"sets", g_sets},
+                      {"difference_m_per_s", diff},
+                      {"yaw_rate", yaw / span},
+                      {"yaw_rate_rolling", diff / track},
+                      {"speed", path / span},
+                      {"speed_rolling", kMean},
+                      {"time", time},
+                      {"step", dt},
+                      {"exploded", w.exploded()},
+                      {"cpu_s", static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC}};
+    std::printf("%s\n", row.dump().c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -342,6 +399,7 @@ int main(int argc, char** argv) {
   bool trace = false;
   int group_target = 0;
   int still = 0;
+  bool turn = false;
   double yaw_deg = 0;
   double window = 0;
   std::vector<std::string> alt_specs;
@@ -359,6 +417,7 @@ int main(int argc, char** argv) {
                                      {"--group", [&](V v) { group_target = std::stoi(v); }},
                                      {"--still", [&](V v) { still = std::stoi(v); }},
                                      {"--yaw", [&](V v) { yaw_deg = std::stod(v); }},
+                                     {"--turn", [&](V v) { turn = v == "1"; }},
                                      {"--windows", [&](V v) { window = std::stod(v); }},
                                      {"--alt", [&](V v) { alt_specs.push_back(v); }}});
   if (!ok) usage();
@@ -368,6 +427,7 @@ int main(int argc, char** argv) {
   const Scenario s = bench::validation_scenario(model, *st, modules, time, seed, sets);
   if (encounter_count > 0) return encounters(s, encounter_first, encounter_count, trace, group_target);
   if (still > 0) return still_chain(s, still, time, yaw_deg * kPi / 180);
+  if (turn) return turning(s, time);
   if (window > 0) {
     // name:model[:key=value...]
     std::vector<Alt> alts;
