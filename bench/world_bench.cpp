@@ -12,7 +12,8 @@
 // built in code (chain4, chain8) and loaded from the shipped group files data/groups/chain4.json and, when
 // it exists, data/groups/chain8.json (group_chain4, group_chain8: stood on the ground as `modloco optimise`
 // stands them, in the locomotion scenario: exact solver, open ground, no docking), and the assembly scene of
-// 25 wandering modules (quickstep). A last benchmark, evaluate_chain4, times whole default evaluations of
+// 25 wandering modules (wander25: the reference on quickstep, the fast model on its exact solver at 10 ms;
+// wander25_quickstep: the first fast model, quickstep at 10 ms). A last benchmark, evaluate_chain4, times whole default evaluations of
 // random harmonic gaits of the shipped 4-chain (what one evaluation of `modloco optimise` costs). The closing table gives, per scene and model,
 // CPU time per step, the real-time factor (simulated seconds per CPU second, at the world's own step) and,
 // for the assembly scene, the projected cost of one 25 x 300 s run of the docking study and runs per
@@ -168,6 +169,18 @@ std::unique_ptr<World> wander25(const std::string& model) {
   return w;
 }
 
+// the same scene on the first fast model (world.fast_solver "quickstep"), for comparison
+std::unique_ptr<World> wander25_quickstep(const std::string& model) {
+  Scenario s;
+  s.world.model = model;
+  s.world.fast_solver = "quickstep";
+  s.assembly.modules = 25;
+  s.assembly.seed = 1;
+  auto w = make_assembly_world(s);
+  w->advance_to(1.0);
+  return w;
+}
+
 using Factory = std::unique_ptr<World> (*)(const std::string&);
 
 void counters(benchmark::State& state, World& w) {
@@ -208,6 +221,7 @@ MODLOCO_PAIR(group_chain4, reference, kChainSteps);
 MODLOCO_PAIR(group_chain4, fast, kChainSteps);
 MODLOCO_PAIR(wander25, reference, kWanderSteps);
 MODLOCO_PAIR(wander25, fast, kWanderFastSteps);
+MODLOCO_PAIR(wander25_quickstep, fast, kWanderFastSteps);
 
 // whole evaluations of `modloco optimise` on the shipped 4-chain with the default scenario: random harmonic
 // genomes (a fixed stream), one per iteration; counters: simulated seconds per evaluation and the share rejected

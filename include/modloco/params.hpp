@@ -4,6 +4,8 @@
 /// docs/parameters.md lists them with their ranges (`modloco config --markdown` regenerates it).
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace modloco {
 
@@ -52,7 +54,12 @@ struct WorldParams {
                                     ///< docs/model.md "Fast model" (wheels as driven contacts, own broad phase,
                                     ///< and with quickstep the fast_* step and iterations); docs/performance.md
   double fast_step = 0.01;          ///< physics step of the fast model with quickstep (s); world.step otherwise
-  int fast_iterations = 10;         ///< quickstep iterations of the fast model
+  std::string fast_solver = "step"; ///< the fast model's solver when `solver` is "quickstep" (the wandering
+                                    ///< phase): "step", ODE's exact solver at fast_step (validated,
+                                    ///< docs/performance.md), or "quickstep" at fast_step with fast_iterations
+                                    ///< (the first fast model, which docks 4-9 % more than the reference).
+                                    ///< With `solver` "step" the fast model keeps world.step (locomotion)
+  int fast_iterations = 10;         ///< quickstep iterations of the fast model (fast_solver "quickstep")
   int fast_max_contacts = 4;        ///< contact points kept per colliding pair of geoms in the fast model
   std::string fast_wheels = "driven";  ///< fast model's wheels: "driven" (spheres on the long part whose ground
                                        ///< contacts carry the rim speed), "cylinders" (the same with the wheels'
@@ -64,6 +71,30 @@ struct WorldParams {
                                          ///< docked more"); false (the default, the model the validation
                                          ///< ran): contact_erp and contact_cfm as they are
 };
+
+/// The first of the world's named choices (solver, model, fast_solver, fast_wheels) that names nothing known, as
+/// (key, message); an empty key when all are known. One list for the configuration's check and the World's.
+inline std::pair<std::string, std::string> world_choice_problem(const WorldParams& w) {
+  struct Choice {
+    const char* key;
+    const std::string* value;
+    std::vector<const char*> allowed;
+  };
+  const Choice choices[] = {{"world.solver", &w.solver, {"quickstep", "step"}},
+                            {"world.model", &w.model, {"reference", "fast"}},
+                            {"world.fast_solver", &w.fast_solver, {"step", "quickstep"}},
+                            {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}}};
+  for (const Choice& c : choices) {
+    std::string list;
+    bool known = false;
+    for (std::size_t i = 0; i < c.allowed.size(); ++i) {
+      known = known || *c.value == c.allowed[i];
+      list += (i == 0 ? "" : i + 1 == c.allowed.size() ? " or " : ", ") + std::string("\"") + c.allowed[i] + "\"";
+    }
+    if (!known) return {c.key, "'" + *c.value + "' is not " + list};
+  }
+  return {};
+}
 
 /// Brownian wandering of free modules (seed §2.2.3)
 struct WanderParams {

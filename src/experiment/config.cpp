@@ -400,14 +400,9 @@ std::string get_param(const Scenario& s, std::string_view key) {
 
 void validate(const Scenario& s) {
   const std::string src = "scenario";
-  for (const auto& [key, solver] : {std::pair{"world.solver", &s.world.solver}, {"locomotion.solver", &s.locomotion.solver}})
-    if (*solver != "quickstep" && *solver != "step")
-      throw ConfigError(src, 0, key, "'" + *solver + "' is not \"quickstep\" or \"step\"");
-  if (s.world.model != "reference" && s.world.model != "fast")
-    throw ConfigError(src, 0, "world.model", "'" + s.world.model + "' is not \"reference\" or \"fast\"");
-  if (s.world.fast_wheels != "driven" && s.world.fast_wheels != "cylinders" && s.world.fast_wheels != "bodies")
-    throw ConfigError(src, 0, "world.fast_wheels",
-                      "'" + s.world.fast_wheels + "' is not \"driven\", \"cylinders\" or \"bodies\"");
+  if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
+    throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
+  if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
   // the fast model with quickstep steps at world.fast_step instead (physics/world.cpp effective_scenario)
   const double step = s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
   const char* step_key = step == s.world.step ? "world.step" : "world.fast_step";

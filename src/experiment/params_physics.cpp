@@ -53,8 +53,11 @@ void register_physics_params(ParamRegistry& r) {
         "\"reference\" or \"fast\" (wheels as driven contacts, fast_* settings; docs/model.md)");
   r.add("world.fast_step", &S::world, &WorldParams::fast_step, 1e-5, 0.05, "s",
         "physics step of the fast model with quickstep");
+  r.add("world.fast_solver", &S::world, &WorldParams::fast_solver, 0, 0, "",
+        "fast model's solver while world.solver is quickstep: \"step\" (exact, at world.fast_step) or "
+        "\"quickstep\" (world.fast_iterations)");
   r.add("world.fast_iterations", &S::world, &WorldParams::fast_iterations, 1, 1000, "",
-        "quickstep iterations of the fast model");
+        "quickstep iterations of the fast model (world.fast_solver quickstep)");
   r.add("world.fast_max_contacts", &S::world, &WorldParams::fast_max_contacts, 1, 64, "",
         "contact points per geom pair in the fast model");
   r.add("world.fast_wheels", &S::world, &WorldParams::fast_wheels, 0, 0, "",

@@ -124,17 +124,16 @@ static std::pair<double, double> same_spring_at(double erp, double cfm, double h
   return {h2 * kp / (h2 * kp + kd), 1 / (h2 * kp + kd)};
 }
 
-// the scenario a world runs: the fast model with quickstep takes its own step and iteration count (docs/model.md)
+// the scenario a world runs: the fast model with quickstep takes its own solver, step and iteration count
+// (docs/model.md)
 static Scenario effective_scenario(const Scenario& s) {
-  if (s.world.model != "reference" && s.world.model != "fast")
-    throw std::invalid_argument("world.model: '" + s.world.model + "' is not \"reference\" or \"fast\"");
-  if (s.world.fast_wheels != "driven" && s.world.fast_wheels != "cylinders" && s.world.fast_wheels != "bodies")
-    throw std::invalid_argument("world.fast_wheels: '" + s.world.fast_wheels +
-                                "' is not \"driven\", \"cylinders\" or \"bodies\"");
+  if (const auto [key, message] = world_choice_problem(s.world); !key.empty())
+    throw std::invalid_argument(key + ": " + message);
   Scenario e = s;
   if (s.world.model == "fast") {
-    if (s.world.solver == "quickstep") {
+    if (s.world.solver == "quickstep") {  // the wandering phase: the fast model's own solver, at its own step
       e.world.step = s.world.fast_step;
+      e.world.solver = s.world.fast_solver;
       e.world.iterations = s.world.fast_iterations;
     }
     e.world.max_contacts = s.world.fast_max_contacts;

@@ -37,11 +37,16 @@ TEST(FastModel, UnknownModelIsRefused) {
   EXPECT_THROW(World w(s), std::invalid_argument);
 }
 
-TEST(FastModel, QuickstepRunsAtTheFastStepAndTheExactSolverAtWorldStep) {
+// the wandering phase (world.solver "quickstep") runs the fast model's own solver at its own step; locomotion
+// (world.solver "step") keeps world.step
+TEST(FastModel, WanderingRunsTheFastSolverAtTheFastStepAndTheExactSolverKeepsWorldStep) {
   Scenario s;
   s.world.model = "fast";
-  {
+  EXPECT_EQ(s.world.fast_solver, "step");  // the validated fast model (docs/performance.md)
+  for (const char* solver : {"step", "quickstep"}) {
+    s.world.fast_solver = solver;
     World w(s);
+    EXPECT_EQ(w.scenario().world.solver, solver);
     EXPECT_EQ(w.scenario().world.step, s.world.fast_step);
     EXPECT_EQ(w.scenario().world.iterations, s.world.fast_iterations);
     w.add_module(0, 0, 0, true);
@@ -51,6 +56,49 @@ TEST(FastModel, QuickstepRunsAtTheFastStepAndTheExactSolverAtWorldStep) {
   s.world.solver = "step";  // locomotion: its oscillators run at world.step, and so does the world
   World w(s);
   EXPECT_EQ(w.scenario().world.step, s.world.step);
+  EXPECT_EQ(w.scenario().world.solver, "step");
+  s.world.solver = "quickstep";
+  s.world.fast_solver = "exact";
+  EXPECT_THROW(World bad(s), std::invalid_argument);
+}
+
+// One module, its wheels held at rim speeds 35 and 65 mm/s: wheels that roll without slipping turn it at
+// (difference / track). The fast model on its exact solver does, at 10 ms; so does the reference on the exact
+// solver. Quickstep does not converge on it: the reference at 20 iterations turns 13-17 % slower, the fast
+// model on quickstep at 10 ms 4-11 % slower (docs/performance.md, "The fast model on the exact solver").
+TEST(FastModel, TurnsAsWheelsRollingWithoutSlipOnTheExactSolver) {
+  auto yaw_ratio = [](Scenario s) {
+    World w(s);
+    w.add_module(0, 0, 0, true, Mode::external);
+    const double diff = 0.03, mean = 0.05;
+    w.set_wheel_speed(0, 0, (mean - diff / 2) / s.module.wheel_radius);
+    w.set_wheel_speed(0, 1, (mean + diff / 2) / s.module.wheel_radius);
+    w.advance_to(1.0);
+    double yaw = 0, last = yaw_of(w.body(0, Part::long_part).pose.q);
+    const double t0 = w.time();
+    while (w.time() < 3.0 - 1e-9) {
+      w.step();
+      const double now = yaw_of(w.body(0, Part::long_part).pose.q);
+      yaw += std::remainder(now - last, 2 * kPi);
+      last = now;
+    }
+    const double track = s.module.width + 2 * s.module.wheel_gap + s.module.wheel_width;
+    return yaw / (w.time() - t0) / (diff / track);
+  };
+  Scenario fast = quiet("fast");
+  Scenario fast_quickstep = fast;
+  fast_quickstep.world.fast_solver = "quickstep";
+  Scenario exact_reference = quiet("reference");
+  exact_reference.world.solver = "step";
+  const double f = yaw_ratio(fast), fq = yaw_ratio(fast_quickstep), r = yaw_ratio(quiet("reference")),
+               re = yaw_ratio(exact_reference);
+  RecordProperty("fast", std::to_string(f));
+  RecordProperty("fast_quickstep", std::to_string(fq));
+  RecordProperty("reference", std::to_string(r));
+  RecordProperty("reference_exact", std::to_string(re));
+  EXPECT_NEAR(f, 1, 0.02);
+  EXPECT_NEAR(re, 1, 0.01);
+  EXPECT_LT(fq, f);
 }
 
 TEST(FastModel, WheelsAreContactsOnTheLongPart) {
@@ -77,6 +125,7 @@ TEST(FastModel, WheelBodiesCanBeKeptAndBadWheelsAreRefused) {
   auto roll = [](const std::string& model) {
     Scenario s = quiet(model);
     s.world.fast_wheels = "bodies";
+    s.world.fast_solver = s.world.solver;
     s.world.fast_step = s.world.step;
     s.world.fast_iterations = s.world.iterations;
     World w(s);
@@ -273,21 +322,29 @@ TEST(FastModel, BoxOverlapRelaxesAsFastAsInTheReference) {
   EXPECT_GT(plain, 0.3);
 }
 
-// The fast model's known limit (docs/model.md): under quickstep at its 10 ms step a legless module lying on
-// the ground is not quite at rest; its passive joint wanders by a few hundredths of a radian (measured up to
-// 0.05 rad in 2 s; the reference: below 0.001). Wandering modules ride on their wheels and are not concerned.
+// The fast model's known limit on quickstep (docs/model.md): at its 10 ms step a legless module lying on the
+// ground is not quite at rest; its passive joint wanders by a few hundredths of a radian (measured up to 0.05 rad
+// in 2 s; the reference: below 0.001). On the fast model's default exact solver it lies still.
 TEST(FastModel, LeglessModuleAtRestUnderQuickstepWobblesLittle) {
-  World w(quiet("fast"));
-  w.add_module(0.2, 0, 0, false, Mode::external);
-  double worst = 0;
-  for (double t = 0.1; t <= 2.0 + 1e-9; t += 0.1) {
-    w.advance_to(t);
-    worst = std::max({worst, std::abs(w.joint_angle(0, 0)), std::abs(w.joint_angle(0, 1))});
-  }
-  RecordProperty("largest_passive_angle_rad", std::to_string(worst));
-  EXPECT_LT(worst, 0.1);
-  EXPECT_NEAR(w.body(0, Part::long_part).pose.pos[2], Scenario{}.module.height / 2, 0.001);
-  EXPECT_FALSE(w.exploded());
+  auto worst_angle = [](const std::string& solver) {
+    Scenario s = quiet("fast");
+    s.world.fast_solver = solver;
+    World w(s);
+    w.add_module(0.2, 0, 0, false, Mode::external);
+    double worst = 0;
+    for (double t = 0.1; t <= 2.0 + 1e-9; t += 0.1) {
+      w.advance_to(t);
+      worst = std::max({worst, std::abs(w.joint_angle(0, 0)), std::abs(w.joint_angle(0, 1))});
+    }
+    EXPECT_NEAR(w.body(0, Part::long_part).pose.pos[2], Scenario{}.module.height / 2, 0.001);
+    EXPECT_FALSE(w.exploded());
+    return worst;
+  };
+  const double quickstep = worst_angle("quickstep"), exact = worst_angle("step");
+  RecordProperty("largest_passive_angle_rad", std::to_string(quickstep));
+  RecordProperty("largest_passive_angle_rad_exact", std::to_string(exact));
+  EXPECT_LT(quickstep, 0.1);
+  EXPECT_LT(exact, 0.001);
 }
 
 // a legless chain on the exact solver, as locomotion runs it: the motors lift it as in the reference, and the
