@@ -12,7 +12,7 @@
 // built in code (chain4, chain8) and loaded from the shipped group files data/groups/chain4.json and, when
 // it exists, data/groups/chain8.json (group_chain4, group_chain8: stood on the ground as `modloco optimise`
 // stands them, in the locomotion scenario: exact solver, open ground, no docking), and the assembly scene of
-// 25 wandering modules (wander25: the reference on quickstep, the fast model on its exact solver at 10 ms;
+// 25 wandering modules (wander25: the reference on quickstep, the fast model on its exact solver at 20 ms;
 // wander25_quickstep: the first fast model, quickstep at 10 ms). A last benchmark, evaluate_chain4, times whole default evaluations of
 // random harmonic gaits of the shipped 4-chain (what one evaluation of `modloco optimise` costs). The closing table gives, per scene and model,
 // CPU time per step, the real-time factor (simulated seconds per CPU second, at the world's own step) and,
@@ -169,11 +169,12 @@ std::unique_ptr<World> wander25(const std::string& model) {
   return w;
 }
 
-// the same scene on the first fast model (world.fast_solver "quickstep"), for comparison
+// the same scene on the first fast model (world.fast_solver "quickstep", world.fast_step 10 ms), for comparison
 std::unique_ptr<World> wander25_quickstep(const std::string& model) {
   Scenario s;
   s.world.model = model;
   s.world.fast_solver = "quickstep";
+  s.world.fast_step = 0.01;
   s.assembly.modules = 25;
   s.assembly.seed = 1;
   auto w = make_assembly_world(s);
@@ -203,9 +204,9 @@ void run_bare(benchmark::State& state, Factory make, const std::string& model) {
   counters(state, *w);
 }
 
-// a fixed number of steps from the same start, so both loops meet the same scene; the fast assembly scene
-// covers the same simulated time as the reference one (2 s)
-constexpr int kChainSteps = 2000, kWanderSteps = 2000, kWanderFastSteps = 200;
+// a fixed number of steps from the same start, so both loops meet the same scene; the fast assembly scenes
+// cover the same simulated time as the reference one (2 s)
+constexpr int kChainSteps = 2000, kWanderSteps = 2000, kWanderFastSteps = 100, kWanderQuickstepSteps = 200;
 #define MODLOCO_PAIR(scene, model, steps)                                     \
   BENCHMARK_CAPTURE(run_modloco, scene##_##model, scene, std::string(#model)) \
       ->Iterations(steps)                                                     \
@@ -221,7 +222,7 @@ MODLOCO_PAIR(group_chain4, reference, kChainSteps);
 MODLOCO_PAIR(group_chain4, fast, kChainSteps);
 MODLOCO_PAIR(wander25, reference, kWanderSteps);
 MODLOCO_PAIR(wander25, fast, kWanderFastSteps);
-MODLOCO_PAIR(wander25_quickstep, fast, kWanderFastSteps);
+MODLOCO_PAIR(wander25_quickstep, fast, kWanderQuickstepSteps);
 
 // whole evaluations of `modloco optimise` on the shipped 4-chain with the default scenario: random harmonic
 // genomes (a fixed stream), one per iteration; counters: simulated seconds per evaluation and the share rejected

@@ -53,7 +53,9 @@ struct WorldParams {
   std::string model = "reference";  ///< "reference": the physics of docs/model.md; "fast": the cheaper model of
                                     ///< docs/model.md "Fast model" (wheels as driven contacts, own broad phase,
                                     ///< and with quickstep the fast_* step and iterations); docs/performance.md
-  double fast_step = 0.01;          ///< physics step of the fast model with quickstep (s); world.step otherwise
+  double fast_step = 0.02;          ///< physics step of the fast model while wandering (s; validated at 20 ms with
+                                    ///< fast_solver "step"; the first fast model: 10 ms on quickstep); with
+                                    ///< `solver` "step" the fast model keeps world.step
   std::string fast_solver = "step"; ///< the fast model's solver when `solver` is "quickstep" (the wandering
                                     ///< phase): "step", ODE's exact solver at fast_step (validated,
                                     ///< docs/performance.md), or "quickstep" at fast_step with fast_iterations

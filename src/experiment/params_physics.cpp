@@ -52,7 +52,7 @@ void register_physics_params(ParamRegistry& r) {
   r.add("world.model", &S::world, &WorldParams::model, 0, 0, "",
         "\"reference\" or \"fast\" (wheels as driven contacts, fast_* settings; docs/model.md)");
   r.add("world.fast_step", &S::world, &WorldParams::fast_step, 1e-5, 0.05, "s",
-        "physics step of the fast model with quickstep");
+        "physics step of the fast model while wandering (world.solver quickstep)");
   r.add("world.fast_solver", &S::world, &WorldParams::fast_solver, 0, 0, "",
         "fast model's solver while world.solver is quickstep: \"step\" (exact, at world.fast_step) or "
         "\"quickstep\" (world.fast_iterations)");

@@ -63,7 +63,7 @@ TEST(FastModel, WanderingRunsTheFastSolverAtTheFastStepAndTheExactSolverKeepsWor
 }
 
 // One module, its wheels held at rim speeds 35 and 65 mm/s: wheels that roll without slipping turn it at
-// (difference / track). The fast model on its exact solver does, at 10 ms; so does the reference on the exact
+// (difference / track). The fast model on its exact solver does, at 20 ms; so does the reference on the exact
 // solver. Quickstep does not converge on it: the reference at 20 iterations turns 13-17 % slower, the fast
 // model on quickstep at 10 ms 4-11 % slower (docs/performance.md, "The fast model on the exact solver").
 TEST(FastModel, TurnsAsWheelsRollingWithoutSlipOnTheExactSolver) {
@@ -76,7 +76,7 @@ TEST(FastModel, TurnsAsWheelsRollingWithoutSlipOnTheExactSolver) {
     w.advance_to(1.0);
     double yaw = 0, last = yaw_of(w.body(0, Part::long_part).pose.q);
     const double t0 = w.time();
-    while (w.time() < 3.0 - 1e-9) {
+    while (w.time() < 6.0 - 1e-9) {  // 5 s, as the probe's table (at 20 ms the yaw rate settles over seconds)
       w.step();
       const double now = yaw_of(w.body(0, Part::long_part).pose.q);
       yaw += std::remainder(now - last, 2 * kPi);
@@ -87,7 +87,8 @@ TEST(FastModel, TurnsAsWheelsRollingWithoutSlipOnTheExactSolver) {
   };
   Scenario fast = quiet("fast");
   Scenario fast_quickstep = fast;
-  fast_quickstep.world.fast_solver = "quickstep";
+  fast_quickstep.world.fast_solver = "quickstep";  // the first fast model
+  fast_quickstep.world.fast_step = 0.01;
   Scenario exact_reference = quiet("reference");
   exact_reference.world.solver = "step";
   const double f = yaw_ratio(fast), fq = yaw_ratio(fast_quickstep), r = yaw_ratio(quiet("reference")),
@@ -293,6 +294,7 @@ double overlap_left_after(const std::string& model, bool scaled, double t) {
   Scenario s = quiet(model);
   s.dock.enabled = false;
   s.world.fast_box_contacts_scaled = scaled;
+  s.world.fast_step = 0.01;  // the step this was found at (the first fast model's)
   World w(s);
   const ModuleParams& m = s.module;
   const double overlap = 0.001;
@@ -324,11 +326,12 @@ TEST(FastModel, BoxOverlapRelaxesAsFastAsInTheReference) {
 
 // The fast model's known limit on quickstep (docs/model.md): at its 10 ms step a legless module lying on the
 // ground is not quite at rest; its passive joint wanders by a few hundredths of a radian (measured up to 0.05 rad
-// in 2 s; the reference: below 0.001). On the fast model's default exact solver it lies still.
+// in 2 s; the reference: below 0.001). On the fast model's exact solver it lies still.
 TEST(FastModel, LeglessModuleAtRestUnderQuickstepWobblesLittle) {
   auto worst_angle = [](const std::string& solver) {
     Scenario s = quiet("fast");
     s.world.fast_solver = solver;
+    s.world.fast_step = 0.01;
     World w(s);
     w.add_module(0.2, 0, 0, false, Mode::external);
     double worst = 0;
