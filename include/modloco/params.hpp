@@ -52,7 +52,7 @@ struct WorldParams {
                                     ///< saved then continues bit for bit (s); 0: never (docs/world-format.md)
   std::string model = "reference";  ///< "reference": the physics of docs/model.md; "fast": the cheaper model of
                                     ///< docs/model.md "Fast model" (wheels as driven contacts, own broad phase,
-                                    ///< and with quickstep the fast_* step and iterations); docs/performance.md
+                                    ///< and while wandering its own fast_solver and fast_step); docs/performance.md
   double fast_step = 0.02;          ///< physics step of the fast model while wandering (s; validated at 20 ms with
                                     ///< fast_solver "step"; the first fast model: 10 ms on quickstep); with
                                     ///< `solver` "step" the fast model keeps world.step
