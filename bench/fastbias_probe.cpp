@@ -350,7 +350,6 @@ int turning(const Scenario& s, double time) {
     w.set_wheel_speed(0, 0, left / mp.wheel_radius);
     w.set_wheel_speed(0, 1, right / mp.wheel_radius);
     const double dt = w.scenario().world.step;
-    BodyState from;
     bool started = false;
     double yaw = 0, last = 0, path = 0;
     Vec3 prev{0, 0, 0};
@@ -359,7 +358,6 @@ int turning(const Scenario& s, double time) {
       const BodyState b = w.body(0, Part::long_part);
       if (!started && w.time() >= kSettle - dt / 2) {
         started = true;
-        from = b;
         last = heading(b);
         prev = b.pose.pos;
       } else if (started) {

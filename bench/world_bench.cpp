@@ -158,28 +158,26 @@ std::unique_ptr<World> group_chain8(const std::string& model) {
   return group_chain(8, model);
 }
 
-// the assembly scene: 25 wandering modules in the 0.5 m arena, one simulated second in (quickstep)
-std::unique_ptr<World> wander25(const std::string& model) {
-  Scenario s;
-  s.world.model = model;
+// the assembly scene: 25 wandering modules in the 0.5 m arena, one simulated second in
+std::unique_ptr<World> wander25_in(Scenario s) {
   s.assembly.modules = 25;
   s.assembly.seed = 1;
   auto w = make_assembly_world(s);
   w->advance_to(1.0);
   return w;
 }
-
+std::unique_ptr<World> wander25(const std::string& model) {
+  Scenario s;
+  s.world.model = model;
+  return wander25_in(s);
+}
 // the same scene on the first fast model (world.fast_solver "quickstep", world.fast_step 10 ms), for comparison
 std::unique_ptr<World> wander25_quickstep(const std::string& model) {
   Scenario s;
   s.world.model = model;
   s.world.fast_solver = "quickstep";
   s.world.fast_step = 0.01;
-  s.assembly.modules = 25;
-  s.assembly.seed = 1;
-  auto w = make_assembly_world(s);
-  w->advance_to(1.0);
-  return w;
+  return wander25_in(s);
 }
 
 using Factory = std::unique_ptr<World> (*)(const std::string&);
