@@ -4,7 +4,9 @@
     bench/fig2_observations.py runs/fig2/runs.jsonl [--markdown]
 
 Reads one JSON line per run (`modloco sweep` of data/sweeps/docking-fig2*.toml, docs/sweeps.md) and tests, on the
-number of connected components at the end of each run (the other two metrics follow it closely):
+number of connected components at the end of each run. The other two metrics are functions of it while every group
+is a tree (components = modules - docks, mean group size = modules / components, connections per module =
+2 docks / modules); the script counts the runs where that does not hold (a group with a cycle) and says so.
 
 1. "d_max plays no influence": for every (l_max, delta_max), the difference of mean components between the two
    d_max values (Welch's t, Holm over all pairs), and their inverse-variance pooled difference;
@@ -44,9 +46,16 @@ def holm(ps):
 
 
 def slope(xs, ys):
+    """least-squares slope of ys on xs and its standard error (nan when it cannot be had)"""
     mx, my = statistics.fmean(xs), statistics.fmean(ys)
     sxx = sum((x - mx) ** 2 for x in xs)
-    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
+    if sxx <= 0:
+        return float("nan"), float("nan")
+    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    if len(xs) < 3:
+        return b, float("nan")
+    rss = sum((y - my - b * (x - mx)) ** 2 for x, y in zip(xs, ys))
+    return b, math.sqrt(rss / (len(xs) - 2) / sxx)
 
 
 def main():
@@ -57,6 +66,7 @@ def main():
 
     comps = collections.defaultdict(list)  # (d, l, delta) -> components of each run
     bad = 0
+    cyclic = 0  # runs whose groups are not all trees
     with open(args.runs, encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
             line = line.strip()
@@ -66,7 +76,10 @@ def main():
                 row = json.loads(line)
                 p = row["params"]
                 key = (float(p["dock.d_max_cm"]), float(p["dock.l_max_cm"]), float(p["dock.delta_max_deg"]))
-                comps[key].append(row["result"]["components"])
+                r = row["result"]
+                comps[key].append(r["components"])
+                if "group_sizes" in r and r["components"] != sum(r["group_sizes"]) - r["docks"]:
+                    cyclic += 1
             except (ValueError, KeyError, TypeError) as e:
                 bad += 1
                 print(f"{args.runs}:{n}: skipped ({e})", file=sys.stderr)
@@ -80,7 +93,8 @@ def main():
     deltas = sorted({k[2] for k in comps})
     runs = sum(len(v) for v in comps.values())
     print(f"{runs} runs in {len(comps)} settings (d_max {ds} cm, l_max {ls} cm, delta_max {deltas} deg); "
-          f"{len(short)} settings with fewer than 2 runs left out; {bad} unreadable lines")
+          f"{len(short)} settings with fewer than 2 runs left out; {bad} unreadable lines; "
+          f"{cyclic} runs with a group that is not a tree (where the other two metrics do not follow components)")
     sep = " | " if args.markdown else "  "
 
     def table(header, rows):
@@ -126,21 +140,27 @@ def main():
                         xs += [x] * len(comps[k])
                         ys += comps[k]
                 if len(set(xs)) >= 2:
-                    s = slope(xs, ys)
-                    values.append(s)
-                    rows.append([f"{a:g}", f"{b:g}", f"{s:+.3f}", str(len(set(xs)))])
+                    s, se = slope(xs, ys)
+                    values.append((s, se))
+                    rows.append([f"{a:g}", f"{b:g}", f"{s:+.3f}", f"{se:.3f}", str(len(set(xs)))])
         return rows, values
+
+    def summary(values, unit):
+        if not values:
+            return
+        neg = sum(s < 0 for s, _ in values)
+        sig = sum(s + 1.96 * se < 0 for s, se in values if se == se)
+        print(f"{neg} of {len(values)} slopes negative, {sig} of them with the whole 95 % interval below zero; "
+              f"mean {statistics.fmean(s for s, _ in values):+.4f} {unit}")
 
     rows, v2 = slopes("2. l_max: slope of components against l_max (per cm), per (d_max, delta_max)", "cm",
                       ds, deltas, ls, lambda d, dl, l: (d, l, dl))
-    table(["d_max cm", "delta_max deg", "slope per cm", "l_max values"], rows)
-    if v2:
-        print(f"{sum(s < 0 for s in v2)} of {len(v2)} slopes negative; mean {statistics.fmean(v2):+.3f} a cm")
+    table(["d_max cm", "delta_max deg", "slope per cm", "se", "l_max values"], rows)
+    summary(v2, "a cm")
     rows, v3 = slopes("3. delta_max: slope of components against delta_max (per degree), per (d_max, l_max)", "deg",
                       ds, ls, deltas, lambda d, l, dl: (d, l, dl))
-    table(["d_max cm", "l_max cm", "slope per degree", "delta_max values"], rows)
-    if v3:
-        print(f"{sum(s < 0 for s in v3)} of {len(v3)} slopes negative; mean {statistics.fmean(v3):+.4f} a degree")
+    table(["d_max cm", "l_max cm", "slope per degree", "se", "delta_max values"], rows)
+    summary(v3, "a degree")
 
 
 if __name__ == "__main__":
