@@ -15,7 +15,8 @@ is a tree (components = modules - docks, mean group size = modules / components,
 3. "components decrease as delta_max increases": for every (d_max, l_max), the slope against delta_max (per
    degree), how many are negative, and their mean.
 
-Settings with fewer than two finished runs are left out and counted. Uses only the standard library.
+Runs flagged exploded are left out, as the sweep's aggregate.csv leaves them out, and counted. Settings with
+fewer than two finished runs are left out and counted. Uses only the standard library.
 """
 import argparse
 import collections
@@ -67,6 +68,7 @@ def main():
     comps = collections.defaultdict(list)  # (d, l, delta) -> components of each run
     bad = 0
     cyclic = 0  # runs whose groups are not all trees
+    exploded = 0  # left out, as the sweep's aggregate leaves them out
     with open(args.runs, encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
             line = line.strip()
@@ -77,6 +79,9 @@ def main():
                 p = row["params"]
                 key = (float(p["dock.d_max_cm"]), float(p["dock.l_max_cm"]), float(p["dock.delta_max_deg"]))
                 r = row["result"]
+                if r.get("exploded"):
+                    exploded += 1
+                    continue
                 comps[key].append(r["components"])
                 if "group_sizes" in r and r["components"] != sum(r["group_sizes"]) - r["docks"]:
                     cyclic += 1
@@ -94,6 +99,7 @@ def main():
     runs = sum(len(v) for v in comps.values())
     print(f"{runs} runs in {len(comps)} settings (d_max {ds} cm, l_max {ls} cm, delta_max {deltas} deg); "
           f"{len(short)} settings with fewer than 2 runs left out; {bad} unreadable lines; "
+          f"{exploded} exploded runs left out; "
           f"{cyclic} runs with a group that is not a tree (where the other two metrics do not follow components)")
     sep = " | " if args.markdown else "  "
 

@@ -222,20 +222,22 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
     std::ostringstream gp;
     gp << "set multiplot layout 1,3 title " << quoted(title + "  (mean and standard error over runs)") << "\n"
        << "set xlabel " << quoted(d.plot.x)
-       << "\nset key top right\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+       << "\nset key below horizontal height 1"
+       // one key title naming the curves' parameter, each entry only its value: one row under each panel
+       << (ca < d.axes.size() ? " title " + quoted(d.axes[ca].key) : std::string())
+       << "\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
     for (std::size_t m = 0; m < labels.size(); ++m) {
       gp << "set ylabel " << quoted(labels[m]) << "\nplot ";
       for (std::size_t i = 0; i < curves_with_points.size(); ++i) {
         const std::size_t cv = curves_with_points[i];
-        const std::string curve_title =
-            ca < d.axes.size() ? d.axes[ca].key + " = " + d.axes[ca].values[cv] : "";
+        const std::string curve_title = ca < d.axes.size() ? d.axes[ca].values[cv] : "";
         gp << (i ? ", " : "") << (i ? "''" : quoted(name + ".dat")) << " index " << i
            << " using 1:" << 2 + 2 * m << ":" << 3 + 2 * m << " with yerrorlines "
            << (curve_title.empty() ? "notitle" : "title " + quoted(curve_title));
       }
       gp << "\n";
     }
-    const bool ok = plot_with_gnuplot(dir, name, gp.str(), 1500, 500);
+    const bool ok = plot_with_gnuplot(dir, name, gp.str(), 1500, 560);
     if (!ok && gnuplot_ok) *gnuplot_ok = false;
     written.push_back(name);
   }
