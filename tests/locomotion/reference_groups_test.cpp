@@ -103,8 +103,10 @@ TEST(ReferenceGroups, Chain4IsTheFirstHalfOfChain8ByteForByte) {
 TEST(ReferenceGroups, Chain8RegeneratesFromItsRecordedAssembly) {
   if (!std::getenv("MODLOCO_SLOW_TESTS")) GTEST_SKIP() << "set MODLOCO_SLOW_TESTS=1 (about 20 CPU seconds)";
   const auto dir = scratch("reference_groups", "assembly");
-  // the commands recorded in data/groups/README.md
-  const auto a = run_cli("assemble --modules 60 --time 500 --seed 2 --set world.model=fast --no-plot --out " +
+  // the commands recorded in data/groups/README.md: the group was cut from a run of the first fast model
+  // (quickstep at 10 ms), the fast model's default until 2026-12-13
+  const auto a = run_cli("assemble --modules 60 --time 500 --seed 2 --set world.model=fast --set world.fast_step=0.01 "
+                         "--set world.fast_solver=quickstep --no-plot --out " +
                          (dir / "run").string());
   ASSERT_EQ(a.code, 0) << a.output;
   const auto g = run_cli("group --world " + (dir / "run" / "world.json").string() + " --path 8 --out " +
