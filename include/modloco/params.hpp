@@ -34,6 +34,9 @@ struct WorldParams {
   double step = 0.001;              ///< physics time step (s); seed: 1 ms
   std::string solver = "quickstep"; ///< "quickstep": ODE's iterative solver; "step": exact LCP (docs/model.md)
   int iterations = 20;              ///< quickstep iterations per step (solver = "quickstep" only)
+  std::string step_fallback = "quickstep"; ///< when the exact solver ("step") reports a failure in a step, redo
+                                    ///< that step from its start with quickstep ("quickstep"), or keep the
+                                    ///< failed step ("none", as before 2026-12-14); docs/model.md
   double erp = 0.2;                 ///< global error reduction parameter (ODE default)
   double cfm = 1e-5;                ///< global constraint force mixing (ODE default for doubles)
   double arena_radius = 0.5;        ///< circular arena's inner radius (m); seed silent
@@ -74,7 +77,7 @@ struct WorldParams {
                                          ///< ran): contact_erp and contact_cfm as they are
 };
 
-/// The first of the world's named choices (solver, model, fast_solver, fast_wheels) that names nothing known, as
+/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels) that names nothing known, as
 /// (key, message); an empty key when all are known. One list for the configuration's check and the World's.
 inline std::pair<std::string, std::string> world_choice_problem(const WorldParams& w) {
   struct Choice {
@@ -83,6 +86,7 @@ inline std::pair<std::string, std::string> world_choice_problem(const WorldParam
     std::vector<const char*> allowed;
   };
   const Choice choices[] = {{"world.solver", &w.solver, {"quickstep", "step"}},
+                            {"world.step_fallback", &w.step_fallback, {"quickstep", "none"}},
                             {"world.model", &w.model, {"reference", "fast"}},
                             {"world.fast_solver", &w.fast_solver, {"step", "quickstep"}},
                             {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}}};

@@ -147,6 +147,8 @@ class World {
   const std::vector<std::pair<int, int>>& touching() const;
   /// solver messages since the world was made (counted, not printed)
   std::uint64_t solver_messages() const;
+  /// steps the exact solver failed and quickstep redid (world.step_fallback), since the world was made
+  std::uint64_t solver_fallbacks() const;
   bool exploded() const;
   const std::string& explosion() const;
 

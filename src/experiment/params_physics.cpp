@@ -31,6 +31,9 @@ void register_physics_params(ParamRegistry& r) {
   r.add("world.step", &S::world, &WorldParams::step, 1e-5, 0.05, "s", "physics time step");
   r.add("world.solver", &S::world, &WorldParams::solver, 0, 0, "", "\"quickstep\" or \"step\" (exact LCP)");
   r.add("world.iterations", &S::world, &WorldParams::iterations, 1, 1000, "", "quickstep iterations per step");
+  r.add("world.step_fallback", &S::world, &WorldParams::step_fallback, 0, 0, "",
+        "when the exact solver (\"step\") fails in a step: \"quickstep\" redoes that step with quickstep, "
+        "\"none\" keeps it");
   r.add("world.erp", &S::world, &WorldParams::erp, 0, 1, "", "global error reduction parameter");
   r.add("world.cfm", &S::world, &WorldParams::cfm, 0, 1, "", "global constraint force mixing");
   r.add("world.arena_radius", &S::world, &WorldParams::arena_radius, 0.05, 100, "m", "arena inner radius");

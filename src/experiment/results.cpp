@@ -47,6 +47,8 @@ std::string assembly_metrics_json(const Scenario& s, const World& world, const A
   doc["modules"] = world.module_count();
   doc["exploded"] = run.exploded;
   doc["explosion"] = run.explosion;
+  doc["solver_messages"] = world.solver_messages();
+  doc["solver_fallbacks"] = world.solver_fallbacks();
   doc["sim_time"] = world.time();
   doc["steps"] = world.steps();
   doc["seed"] = s.assembly.seed;

@@ -167,6 +167,7 @@ struct World::Impl {
   DockingStats stats;
   ContactStats contact_stats;
   std::uint64_t solver_messages = 0;
+  std::uint64_t solver_fallbacks = 0;  // steps redone with quickstep (world.step_fallback)
   double time = 0;
   std::uint64_t steps = 0;
   unsigned long ode_seed = 0;
@@ -695,6 +696,39 @@ struct World::Impl {
     }
   }
 
+  // every body's state and accumulated force at the start of a step, for redoing the step (step_fallback)
+  struct SavedBody {
+    dBodyID b;
+    dReal v[19];  // position 3, quaternion 4, velocities 3 + 3, force 3, torque 3
+  };
+  std::vector<SavedBody> saved_bodies;
+  void save_bodies() {
+    saved_bodies.clear();
+    for (const auto& mb : mods)
+      for (dBodyID b : mb->body) {
+        if (!b) continue;
+        SavedBody sb{b, {}};
+        const dReal* parts[] = {dBodyGetPosition(b), dBodyGetQuaternion(b), dBodyGetLinearVel(b),
+                                dBodyGetAngularVel(b), dBodyGetForce(b), dBodyGetTorque(b)};
+        const int sizes[] = {3, 4, 3, 3, 3, 3};
+        int k = 0;
+        for (int i = 0; i < 6; ++i)
+          for (int j = 0; j < sizes[i]; ++j) sb.v[k++] = parts[i][j];
+        saved_bodies.push_back(sb);
+      }
+  }
+  void restore_bodies() {
+    for (const SavedBody& sb : saved_bodies) {
+      const dReal* v = sb.v;
+      dBodySetPosition(sb.b, v[0], v[1], v[2]);
+      dBodySetQuaternion(sb.b, v + 3);
+      dBodySetLinearVel(sb.b, v[7], v[8], v[9]);
+      dBodySetAngularVel(sb.b, v[10], v[11], v[12]);
+      dBodySetForce(sb.b, v[13], v[14], v[15]);
+      dBodySetTorque(sb.b, v[16], v[17], v[18]);
+    }
+  }
+
   void step() {
     if (exploded) return;
     given_q.clear();
@@ -706,10 +740,25 @@ struct World::Impl {
     process_candidates();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
-    {
+    if (sc.world.solver == "step") {
+      const bool retry = sc.world.step_fallback == "quickstep";
+      if (retry) save_bodies();
+      {
+        CountOdeMessages count(&contact_stats.solver_messages);
+        dWorldStep(world, sc.world.step);
+      }
+      if (retry && contact_stats.solver_messages > 0) {
+        // ODE's exact solver (Dantzig's LCP) gave up on this step and its result is not to be trusted (it once
+        // threw a resting docked group at 400 m/s: docs/model.md). The contacts and motors of the step are
+        // still in place: redo it from its start with the iterative solver, which always returns an answer.
+        restore_bodies();
+        CountOdeMessages count(&contact_stats.solver_messages);
+        dWorldQuickStep(world, sc.world.step);
+        ++solver_fallbacks;
+      }
+    } else {
       CountOdeMessages count(&contact_stats.solver_messages);
-      if (sc.world.solver == "step") dWorldStep(world, sc.world.step);
-      else dWorldQuickStep(world, sc.world.step);
+      dWorldQuickStep(world, sc.world.step);
     }
     solver_messages += static_cast<std::uint64_t>(contact_stats.solver_messages);
     ode_seed = dRandGetSeed();
@@ -928,6 +977,7 @@ const std::vector<Dock>& World::docks() const { return impl_->docks; }
 const ContactStats& World::contact_stats() const { return impl_->contact_stats; }
 const std::vector<std::pair<int, int>>& World::touching() const { return impl_->touching; }
 std::uint64_t World::solver_messages() const { return impl_->solver_messages; }
+std::uint64_t World::solver_fallbacks() const { return impl_->solver_fallbacks; }
 
 const DockingStats& World::docking_stats() const { return impl_->stats; }
 bool World::exploded() const { return impl_->exploded; }
