@@ -2,6 +2,7 @@
 """The seed's three observations of its docking study (section 2.2.2, Figs 2.1/2.2), checked on a sweep's runs.
 
     bench/fig2_observations.py runs/fig2/runs.jsonl [--markdown]
+    bench/fig2_observations.py docs/fig2-study/runs.jsonl.gz      (gzipped rows are read as they are)
 
 Reads one JSON line per run (`modloco sweep` of data/sweeps/docking-fig2*.toml, docs/sweeps.md) and tests, on the
 number of connected components at the end of each run. The other two metrics are functions of it while every group
@@ -20,6 +21,7 @@ fewer than two finished runs are left out and counted. Uses only the standard li
 """
 import argparse
 import collections
+import gzip
 import json
 import math
 import statistics
@@ -61,7 +63,7 @@ def slope(xs, ys):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("runs", help="runs.jsonl of a docking-fig2 sweep")
+    ap.add_argument("runs", help="runs.jsonl (or runs.jsonl.gz) of a docking-fig2 sweep")
     ap.add_argument("--markdown", action="store_true", help="tables in Markdown")
     args = ap.parse_args()
 
@@ -69,7 +71,8 @@ def main():
     bad = 0
     cyclic = 0  # runs whose groups are not all trees
     exploded = 0  # left out, as the sweep's aggregate leaves them out
-    with open(args.runs, encoding="utf-8") as f:
+    opener = gzip.open if args.runs.endswith(".gz") else open
+    with opener(args.runs, "rt", encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
             line = line.strip()
             if not line:
