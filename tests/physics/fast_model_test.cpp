@@ -31,10 +31,14 @@ class BothModels : public ::testing::TestWithParam<std::string> {};
 
 }  // namespace
 
-TEST(FastModel, UnknownModelIsRefused) {
-  Scenario s;
-  s.world.model = "quick";
-  EXPECT_THROW(World w(s), std::invalid_argument);
+// each of the world's named choices refuses a name it does not know
+TEST(FastModel, UnknownWorldChoicesAreRefused) {
+  for (std::string WorldParams::*choice : {&WorldParams::model, &WorldParams::solver, &WorldParams::fast_solver,
+                                           &WorldParams::fast_wheels, &WorldParams::step_fallback}) {
+    Scenario s;
+    s.world.*choice = "quick";
+    EXPECT_THROW(World w(s), std::invalid_argument);
+  }
 }
 
 // the wandering phase (world.solver "quickstep") runs the fast model's own solver at its own step; locomotion

@@ -38,12 +38,6 @@ double fastest_body(const World& w) {
 
 }  // namespace
 
-TEST(StepFallback, UnknownFallbackIsRefused) {
-  Scenario s;
-  s.world.step_fallback = "retry";
-  EXPECT_THROW(World w(s), std::invalid_argument);
-}
-
 TEST(StepFallback, AFailedExactStepIsRedoneWithQuickstepInsteadOfExploding) {
   const WorldState st = load_world_file(kFailure);
   {  // the failure itself, kept: the file's next step still makes the exact solver fail, and the world explodes
