@@ -77,8 +77,9 @@ struct WorldParams {
                                          ///< ran): contact_erp and contact_cfm as they are
 };
 
-/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels) that names nothing known, as
-/// (key, message); an empty key when all are known. One list for the configuration's check and the World's.
+/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels) that names
+/// nothing known, as (key, message); an empty key when all are known. One list for the configuration's check and
+/// the World's.
 inline std::pair<std::string, std::string> world_choice_problem(const WorldParams& w) {
   struct Choice {
     const char* key;

@@ -250,6 +250,11 @@ struct World::Impl {
     const dQuaternion q = {p.q[0], p.q[1], p.q[2], p.q[3]};
     dBodySetQuaternion(b, q);
   }
+  static void set_state(dBodyID b, const BodyState& st) {
+    set_pose(b, st.pose);
+    dBodySetLinearVel(b, st.linvel[0], st.linvel[1], st.linvel[2]);
+    dBodySetAngularVel(b, st.angvel[0], st.angvel[1], st.angvel[2]);
+  }
 
   // create bodies at the canonical pose (so joint angles are zero there), then move them to `place`
   ModuleBodies& create_module(bool legs) {
@@ -696,37 +701,17 @@ struct World::Impl {
     }
   }
 
-  // every body's state and accumulated force at the start of a step, for redoing the step (step_fallback)
-  struct SavedBody {
-    dBodyID b;
-    dReal v[19];  // position 3, quaternion 4, velocities 3 + 3, force 3, torque 3
-  };
-  std::vector<SavedBody> saved_bodies;
+  // every body's state at the start of a step, for redoing the step (world.step_fallback). That is all a step
+  // reads from a body: modloco adds no forces to ODE's accumulators (motors and contacts are joints).
+  std::vector<std::pair<dBodyID, BodyState>> saved_bodies;
   void save_bodies() {
     saved_bodies.clear();
     for (const auto& mb : mods)
-      for (dBodyID b : mb->body) {
-        if (!b) continue;
-        SavedBody sb{b, {}};
-        const dReal* parts[] = {dBodyGetPosition(b), dBodyGetQuaternion(b), dBodyGetLinearVel(b),
-                                dBodyGetAngularVel(b), dBodyGetForce(b), dBodyGetTorque(b)};
-        const int sizes[] = {3, 4, 3, 3, 3, 3};
-        int k = 0;
-        for (int i = 0; i < 6; ++i)
-          for (int j = 0; j < sizes[i]; ++j) sb.v[k++] = parts[i][j];
-        saved_bodies.push_back(sb);
-      }
+      for (dBodyID b : mb->body)
+        if (b) saved_bodies.emplace_back(b, body_state(b));
   }
   void restore_bodies() {
-    for (const SavedBody& sb : saved_bodies) {
-      const dReal* v = sb.v;
-      dBodySetPosition(sb.b, v[0], v[1], v[2]);
-      dBodySetQuaternion(sb.b, v + 3);
-      dBodySetLinearVel(sb.b, v[7], v[8], v[9]);
-      dBodySetAngularVel(sb.b, v[10], v[11], v[12]);
-      dBodySetForce(sb.b, v[13], v[14], v[15]);
-      dBodySetTorque(sb.b, v[16], v[17], v[18]);
-    }
+    for (const auto& [b, st] : saved_bodies) set_state(b, st);
   }
 
   void step() {
@@ -780,10 +765,8 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
     ModuleBodies& mb = I.create_module(ms.legs);
     const int n = ms.legs && !I.driven ? kParts : 2;  // driven wheels have no bodies: their states are ignored
     for (int i = 0; i < n; ++i) {
-      Impl::set_pose(mb.body[i], ms.bodies[i].pose);
+      Impl::set_state(mb.body[i], ms.bodies[i]);
       I.given_q[mb.body[i]] = ms.bodies[i].pose.q;
-      dBodySetLinearVel(mb.body[i], ms.bodies[i].linvel[0], ms.bodies[i].linvel[1], ms.bodies[i].linvel[2]);
-      dBodySetAngularVel(mb.body[i], ms.bodies[i].angvel[0], ms.bodies[i].angvel[1], ms.bodies[i].angvel[2]);
     }
     const int id = mb.st.id;
     mb.st = ms;

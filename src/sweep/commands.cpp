@@ -226,7 +226,8 @@ json assemble_result(const Scenario& s) {
   json r;
   for (const char* k : {"components", "mean_group_size", "mean_connections_per_module", "docks",
                         "largest_group", "singletons", "mean_docked_group_size", "exploded", "explosion",
-                        "solver_messages", "solver_fallbacks", "sim_time", "steps", "docking_tests", "config_hash", "version"})
+                        "solver_messages", "solver_fallbacks", "sim_time", "steps", "docking_tests", "config_hash",
+                        "version"})
     r[k] = full.at(k);
   json sizes = json::array();
   for (const auto& g : full.at("groups")) sizes.push_back(g.size());
