@@ -91,6 +91,7 @@ struct Network::Impl {
   std::vector<OscillatorParams> live;  // osc with the regulated energy (equal to osc without regulation)
   std::vector<Link> links;
   std::vector<double> gamma;  // workspace: coupling sums
+  std::vector<double> norm;   // workspace: the normaliser of each oscillator's Gamma
   gsl_odeiv2_system sys{};
   gsl_odeiv2_driver* drv = nullptr;
   std::uint64_t n = 0;
@@ -108,12 +109,17 @@ struct Network::Impl {
     return s[2 * j + 1] / coupling_norm(osc[j], s[2 * j], s[2 * j + 1], set.amplitude_floor);
   }
 
-  void couplings(const double* s, std::vector<double>& g) const {
+  // each oscillator's normaliser once per right-hand side (one hypot each, however many links it has); the
+  // divisions stay as in sx and sv, so the sums are the same to the bit
+  void couplings(const double* s, std::vector<double>& g) {
     std::fill(g.begin(), g.end(), 0.0);
+    for (std::size_t j = 0; j < osc.size(); ++j)
+      norm[j] = coupling_norm(osc[j], s[2 * j], s[2 * j + 1], set.amplitude_floor);
     for (const Link& l : links) {
       const std::size_t i = l.s.i, j = l.s.j;
-      g[i] += l.s.a_ij * sx(j, s) + l.s.b_ij * sv(j, s);
-      if (l.s.type != LinkType::forward) g[j] += l.s.a_ji * sx(i, s) + l.s.b_ji * sv(i, s);
+      g[i] += l.s.a_ij * ((s[2 * j] - osc[j].x_ref) / norm[j]) + l.s.b_ij * (s[2 * j + 1] / norm[j]);
+      if (l.s.type != LinkType::forward)
+        g[j] += l.s.a_ji * ((s[2 * i] - osc[i].x_ref) / norm[i]) + l.s.b_ji * (s[2 * i + 1] / norm[i]);
     }
   }
 
@@ -287,6 +293,7 @@ std::size_t Network::add_oscillator(const OscillatorParams& p, double x0, double
   m.y.push_back(x0);
   m.y.push_back(v0);
   m.gamma.push_back(0);
+  m.norm.push_back(1);
   m.drop_driver();
   return m.osc.size() - 1;
 }
