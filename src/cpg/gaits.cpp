@@ -24,20 +24,6 @@ namespace {
 constexpr double kDeg = kPi / 180;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// the first moment from which the worst phase error stayed below the tolerance for `hold` seconds
-struct Hold {
-  double tol, hold;
-  double since = -1;  // start of the current window, -1 outside
-  bool update(double t, double err) {
-    if (!(err < tol)) {
-      since = -1;
-      return false;
-    }
-    if (since < 0) since = t;
-    return t - since >= hold - 1e-9;
-  }
-};
-
 double max_amplitude_deg(const Network& n) {
   double a = 0;
   for (std::size_t i = 0; i < n.size(); ++i) a = std::max(a, n.amplitude(i));
@@ -85,7 +71,7 @@ Started start_in(const Scenario& s, int gait, Rng& rng, const Algorithm& alg) {
     std::array<double, 4> angles{};
     for (double& th : angles) th = rng.uniform(0, 2 * kPi);
     Network net = make_quadruped(s, gait, angles, alg);
-    Hold h{g.tolerance, g.hold};
+    ConvergenceWatch h{g.tolerance, g.hold};
     const std::uint64_t limit = steps_for(g.start_time + g.hold, s.cpg.step);
     for (std::uint64_t k = 0; k < limit; ++k) {
       if (!net.step()) {
@@ -93,7 +79,7 @@ Started start_in(const Scenario& s, int gait, Rng& rng, const Algorithm& alg) {
         break;
       }
       if (h.update(net.time(), worst_phase_error(net, targets))) {
-        out.entered = h.since;
+        out.entered = h.since();
         out.net.emplace(std::move(net));
         return out;
       }
@@ -143,11 +129,11 @@ std::array<double, 4> gait_targets(const GaitsParams& g, int gait) {
 }
 
 Algorithm main_algorithm(const Scenario& s) {
-  return {s.cpg.amplitude_gain, s.cpg.amplitude_control};
+  return {s.cpg.amplitude_gain, s.cpg.amplitude_control, AdaptRule::seed};
 }
 
 Algorithm improved_algorithm(const Scenario& s) {
-  return {s.gaits.improved_gain, s.gaits.improved_control};
+  return {s.gaits.improved_gain, s.gaits.improved_control, AdaptRule::seed};
 }
 
 void validate_gaits(const Scenario& s) {
@@ -158,6 +144,7 @@ void validate_gaits(const Scenario& s) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(src, 0, "cpg.link_type", e.what());
   }
+
   const double period = 1 / s.gaits.frequency;
   auto text = [](double v) {
     char b[32];
@@ -209,6 +196,7 @@ Network make_quadruped(const Scenario& s, int gait, const std::array<double, 4>&
   ap.epoch = c.epoch;
   ap.amplitude_gain = alg.amplitude_gain;
   ap.tied_backward_error = c.tied_backward_error;
+  ap.rule = alg.rule;
   const LinkType type = parse_link_type(c.link_type);
   const auto targets = gait_targets(g, gait);
   for (std::size_t k = 0; k < 4; ++k) {
@@ -258,7 +246,7 @@ TrialResult run_transition_trial(const Scenario& s, int from, int to, int trial,
   r.amplitude_deg_switch = max_amplitude_deg(net);
   const auto targets = gait_targets(g, to);
   set_gait(net, targets);
-  Hold h{g.tolerance, g.hold};
+  ConvergenceWatch h{g.tolerance, g.hold};
   for (;;) {
     if (!net.step()) {
       r.diverged = true;
@@ -266,11 +254,11 @@ TrialResult run_transition_trial(const Scenario& s, int from, int to, int trial,
     }
     const double t = net.time();
     if (h.update(t, worst_phase_error(net, targets))) {
-      r.converged = h.since - r.switch_s <= g.max_time + 1e-9;
-      r.time_s = h.since - r.switch_s;
+      r.converged = h.since() - r.switch_s <= g.max_time + 1e-9;
+      r.time_s = h.since() - r.switch_s;
       break;
     }
-    const double entered = h.since < 0 ? t : h.since;
+    const double entered = h.since() < 0 ? t : h.since();
     if (entered - r.switch_s > g.max_time) break;
   }
   if (!r.converged) r.time_s = 0;
@@ -393,12 +381,12 @@ DemoRun run_demo(const Scenario& s, int first, int second) {
   const std::uint64_t settle = steps_for(g.settle, s.cpg.step);
   const std::uint64_t segment = steps_for(g.demo_segment, s.cpg.step);
   auto run = [&](std::uint64_t steps, double* measured, double switched) {
-    Hold h{g.tolerance, g.hold};
+    ConvergenceWatch h{g.tolerance, g.hold};
     for (std::uint64_t k = 0; k < steps; ++k) {
       if (net.steps() % every == 0) record();
       if (!net.step()) return false;
       if (measured && *measured < 0 && h.update(net.time(), worst_phase_error(net, targets)))
-        *measured = h.since - switched;
+        *measured = h.since() - switched;
     }
     return true;
   };

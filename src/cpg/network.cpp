@@ -44,6 +44,24 @@ struct Link {
   std::uint64_t sample_steps = 1;
 };
 
+// how far the amplitude regulation may move an energy from its nominal value, either way (1). Needing more
+// means the couplings pump far harder than the oscillator should hold. With E/100 allowed, the seed's rule
+// stuck in a ring's twisted state drove the energy there: the error of Eq 3.7, computed with that energy,
+// grew as E/E_regulated and fed the weights until the run diverged. Beyond the range the amplitude grows as
+// in the seed's oscillator instead, which is how the seed's rule leaves the twisted state.
+constexpr double kEnergyRange = 4;
+
+// the phase rule's shaping c(e) of a phase error e in (-5 pi/6, 7 pi/6] (rad) for a lock width w (rad): the
+// link pulls the phase difference back at a rate proportional to sin(c(e)). c rises linearly to pi/2 at
+// |e| = w, so the pull is strongest there, then on by pi/3 per pi - w: at |e| = pi the pull is still half its
+// peak, so anti-phase is no resting point, and beyond w a larger error pulls less, which makes the twisted
+// states of a ring unstable. Odd; below 7 pi/6 c stays below pi, so the pull never changes sign.
+double shaped(double e, double w) {
+  const double m = std::fabs(e);
+  const double c = m <= w ? kPi / 2 * m / w : kPi / 2 + kPi / 3 * (m - w) / (kPi - w);
+  return e < 0 ? -c : c;
+}
+
 }  // namespace
 
 const char* to_string(LinkType t) {
@@ -56,6 +74,16 @@ const char* to_string(LinkType t) {
       return "c";
   }
   return "?";
+}
+
+const char* to_string(AdaptRule r) {
+  return r == AdaptRule::phase ? "phase" : "seed";
+}
+
+AdaptRule parse_adapt_rule(std::string_view s) {
+  if (s == "seed") return AdaptRule::seed;
+  if (s == "phase") return AdaptRule::phase;
+  refuse("adaptive rule must be \"seed\" or \"phase\", not \"" + std::string(s) + "\"");
 }
 
 LinkType parse_link_type(std::string_view s) {
@@ -82,6 +110,17 @@ void validate(const AdaptParams& p) {
   if (!(p.amplitude_gain >= 0) || !std::isfinite(p.amplitude_gain))
     refuse("adaptive link: the amplitude gain must be finite and non-negative, while a value of " +
            num(p.amplitude_gain) + " was given");
+  if (!(p.max_weight >= 0) || !std::isfinite(p.max_weight))
+    refuse(
+        "adaptive link: the weight bound max_weight must be finite and non-negative (0: none), while a value "
+        "of " +
+        num(p.max_weight) + " was given");
+  if (!(p.coupling >= 0) || !std::isfinite(p.coupling))
+    refuse("adaptive link: the phase rule's coupling must be finite and non-negative, while a value of " +
+           num(p.coupling) + " was given");
+  if (!(p.lock_width > 0 && p.lock_width < 0.5))
+    refuse("adaptive link: the phase rule's lock width must be in (0, 1/2) cycles, while a value of " +
+           num(p.lock_width) + " was given");
 }
 
 struct Network::Impl {
@@ -92,11 +131,13 @@ struct Network::Impl {
   std::vector<Link> links;
   std::vector<double> gamma;  // workspace: coupling sums
   std::vector<double> norm;   // workspace: the normaliser of each oscillator's Gamma
+  std::vector<int> drivers;   // links acting on each oscillator, for the phase rule's share of the coupling
   gsl_odeiv2_system sys{};
   gsl_odeiv2_driver* drv = nullptr;
   std::uint64_t n = 0;
   bool diverged = false;
   bool learning = true;
+  double carry = 0;  // what advance() asked for beyond the whole steps it took (s), in [-step/2, step/2)
 
   ~Impl() {
     if (drv) gsl_odeiv2_driver_free(drv);
@@ -154,6 +195,12 @@ struct Network::Impl {
     if (drv) gsl_odeiv2_driver_free(drv);
     drv = nullptr;
   }
+  // GSL's evolve starts each step from the derivative it computed at the end of the previous one; once the
+  // weights, energies or state change, that derivative belongs to another right-hand side and must be
+  // recomputed (the step-size memory is kept: it is still a good guess)
+  void rhs_changed() {
+    if (drv) gsl_odeiv2_driver_reset(drv);
+  }
 
   // Eq 3.7 for oscillator i asked to be at angle theta_hat with its current amplitude. The measured tau dv/dt
   // and the prediction share the same coupling sum, which therefore cancels: it is left out of both.
@@ -173,14 +220,52 @@ struct Network::Impl {
 
   // error samples every sample_steps, weight changes every epoch_steps (or with every sample without epochs);
   // both counted in network steps so that they never drift apart
-  void adapt() {
+  // returns whether any weight changed
+  bool adapt() {
     const double* s = y.data();
+    bool changed = false;
     for (Link& l : links) {
       if (!l.s.adaptive) continue;
+      if (l.ap.rule == AdaptRule::phase) {
+        if (n % l.sample_steps == 0) changed |= phase_weights(l, s);
+        continue;
+      }
       if (n % l.sample_steps == 0) sample(l, s);
       const bool apply = l.ap.epoch_updating ? n % l.epoch_steps == 0 : n % l.sample_steps == 0;
-      if (apply) apply_changes(l);
+      if (apply) changed |= apply_changes(l);
     }
+    return changed;
+  }
+
+  // The phase rule (docs/oscillators.md): with Gamma = a sin(theta_j) + b cos(theta_j) on the limit cycle,
+  // the cycle average of a tied link's pull on psi = theta_i - theta_j is -(R/tau)(1/A_i + 1/A_j)/2 cos(psi -
+  // beta) for (a, b) = R (cos beta, sin beta). Choosing beta = psi* + pi/2 + e - c(e) for the phase error e =
+  // psi - psi* makes that pull -sin(c(e)): zero only on the target, steepest near it, and the weights never
+  // longer than R. Forward links pull half as hard (only i moves); recurrent ones get the tied link's
+  // weights.
+  bool phase_weights(Link& l, const double* s) {
+    const std::size_t i = l.s.i, j = l.s.j;
+    const double psi = 2 * kPi * l.s.target;
+    const double e = wrap_angle(cpg::angle(osc[i], s[2 * i], s[2 * i + 1]) -
+                                cpg::angle(osc[j], s[2 * j], s[2 * j + 1]) - psi);
+    l.s.error_i = e / (2 * kPi);
+    l.s.error_j = -l.s.error_i;
+    double r = osc[i].amplitude() / std::max(1, drivers[i]);
+    if (l.s.type != LinkType::forward) r = std::min(r, osc[j].amplitude() / std::max(1, drivers[j]));
+    r *= l.ap.coupling;
+    // errors up to 30 deg beyond anti-phase on the negative side count as positive ones, so that every link
+    // near anti-phase turns the same way: two links of a loop that must both cross half a cycle (trot <->
+    // bound) would otherwise pull against each other through the loop (trot -> bound took 5.8 s instead
+    // of 1.3 s)
+    const double eb = e <= -kPi * 5 / 6 ? e + 2 * kPi : e;
+    const double beta = psi + kPi / 2 + eb - shaped(eb, 2 * kPi * l.ap.lock_width);
+    const double a = r * std::cos(beta), b = r * std::sin(beta);
+    const bool changed = a != l.s.a_ij || b != l.s.b_ij;
+    l.s.a_ij = a;
+    l.s.b_ij = b;
+    l.s.a_ji = l.s.type == LinkType::forward ? 0 : -a;
+    l.s.b_ji = l.s.type == LinkType::forward ? 0 : b;
+    return changed;
   }
 
   void sample(Link& l, const double* s) {
@@ -209,30 +294,48 @@ struct Network::Impl {
     for (int k = 0; k < 4; ++k) l.acc[k] += 2 * l.ap.eta * g[k];
   }
 
-  void apply_changes(Link& l) {
+  // returns whether any weight changed
+  bool apply_changes(Link& l) {
     double* w[4] = {&l.s.a_ij, &l.s.b_ij, &l.s.a_ji, &l.s.b_ji};
+    bool changed = false, clamped = false;
     for (int k = 0; k < 4; ++k) {
-      const double d = l.acc[k] + l.ap.momentum * l.prev[k];
-      *w[k] += d;
+      double d = l.acc[k] + l.ap.momentum * l.prev[k];
+      const double before = *w[k];
+      double after = before + d;
+      // at the bound the momentum keeps only the change actually made, so it does not keep pushing outward
+      if (l.ap.max_weight > 0 && std::fabs(after) > l.ap.max_weight) {
+        after = std::copysign(l.ap.max_weight, after);
+        d = after - before;
+        clamped = true;
+      }
+      *w[k] = after;
+      changed |= d != 0;
       l.prev[k] = d;
       l.acc[k] = 0;
     }
+    if (clamped) ++l.s.clamped;
     if (l.s.type == LinkType::tied) {
       l.s.a_ji = -l.s.a_ij;
       l.s.b_ji = l.s.b_ij;
     } else if (l.s.type == LinkType::forward) {
       l.s.a_ji = l.s.b_ji = 0;
     }
+    return changed;
   }
 
   // amplitude regulation: a multiplicative step keeps the energy positive; the clamp bounds what it may do
-  void regulate() {
+  // returns whether any energy changed
+  bool regulate() {
     const double k = set.amplitude_control * set.step;
+    bool changed = false;
     for (std::size_t i = 0; i < osc.size(); ++i) {
       const double a = cpg::amplitude(osc[i], y[2 * i], y[2 * i + 1]);
-      const double e = live[i].energy * std::exp(k * (1 - a * a / osc[i].energy));
-      live[i].energy = std::clamp(e, osc[i].energy / 100, osc[i].energy * 100);
+      const double e = std::clamp(live[i].energy * std::exp(k * (1 - a * a / osc[i].energy)),
+                                  osc[i].energy / kEnergyRange, osc[i].energy * kEnergyRange);
+      changed |= e != live[i].energy;
+      live[i].energy = e;
     }
+    return changed;
   }
 
   bool healthy() const {
@@ -294,6 +397,7 @@ std::size_t Network::add_oscillator(const OscillatorParams& p, double x0, double
   m.y.push_back(v0);
   m.gamma.push_back(0);
   m.norm.push_back(1);
+  m.drivers.push_back(0);
   m.drop_driver();
   return m.osc.size() - 1;
 }
@@ -311,6 +415,8 @@ std::size_t Network::add_link(std::size_t i, std::size_t j, LinkType type, doubl
   l.s.j = j;
   l.s.type = type;
   m.links.push_back(l);
+  ++m.drivers[i];
+  if (type != LinkType::forward) ++m.drivers[j];
   set_weights(m.links.size() - 1, a_ij, b_ij, a_ji, b_ji);
   return m.links.size() - 1;
 }
@@ -375,6 +481,7 @@ void Network::set_weights(std::size_t link, double a_ij, double b_ij, double a_j
       l.s.b_ji = b_ij;
       break;
   }
+  impl_->rhs_changed();
 }
 
 void Network::set_state(std::size_t i, double x, double v) {
@@ -382,8 +489,7 @@ void Network::set_state(std::size_t i, double x, double v) {
   if (!std::isfinite(x) || !std::isfinite(v)) refuse("oscillator network: the state must be finite");
   impl_->y[2 * i] = x;
   impl_->y[2 * i + 1] = v;
-  // the driver's step-size memory belongs to the old trajectory
-  if (impl_->drv) gsl_odeiv2_driver_reset(impl_->drv);
+  impl_->rhs_changed();
 }
 
 void Network::set_learning(bool on) {
@@ -407,18 +513,23 @@ bool Network::step() {
     return false;
   }
   ++m.n;
-  if (m.set.amplitude_control > 0) m.regulate();
-  if (m.learning) m.adapt();
+  bool changed = false;
+  if (m.set.amplitude_control > 0) changed |= m.regulate();
+  if (m.learning) changed |= m.adapt();
+  if (changed) m.rhs_changed();
   return true;
 }
 
 bool Network::advance(double dt) {
-  const double k = dt / impl_->set.step;
-  const double whole = std::round(k);
-  if (!std::isfinite(k) || whole < 0 || std::fabs(k - whole) > 1e-6)
-    refuse("oscillator network: advance(" + num(dt) + " s) is not a whole number of steps of " +
-           num(impl_->set.step) + " s");
-  for (auto i = static_cast<std::uint64_t>(whole); i > 0; --i)
+  Impl& m = *impl_;
+  if (!(dt >= 0) || !std::isfinite(dt))
+    refuse("oscillator network: advance(" + num(dt) + " s) needs a finite duration >= 0");
+  const double asked = dt + m.carry;
+  // a duration within 1e-9 steps of a whole number is that number, whatever its rounding in binary
+  const double k = std::floor(asked / m.set.step + 0.5 + 1e-9);
+  const auto steps = static_cast<std::uint64_t>(std::max(0.0, k));
+  m.carry = asked - static_cast<double>(steps) * m.set.step;
+  for (auto i = steps; i > 0; --i)
     if (!step()) return false;
   return true;
 }
@@ -490,6 +601,18 @@ LinkState Network::link(std::size_t k) const {
   return impl_->check_link(k).s;
 }
 
+double Network::phase_error(std::size_t k) const {
+  const LinkState& l = impl_->check_link(k).s;
+  if (!l.adaptive) return 0;
+  return std::fabs(wrap_cycles(phase_difference(l.i, l.j) - l.target));
+}
+
+double Network::worst_phase_error() const {
+  double worst = 0;
+  for (std::size_t k = 0; k < impl_->links.size(); ++k) worst = std::max(worst, phase_error(k));
+  return worst;
+}
+
 std::uint64_t Network::state_hash() const {
   const Impl& m = *impl_;
   auto mix = [](std::uint64_t h, double d) {
@@ -501,7 +624,13 @@ std::uint64_t Network::state_hash() const {
   for (const OscillatorParams& p : m.live) h = mix(h, p.energy);
   for (const Link& l : m.links) {
     for (double w : {l.s.a_ij, l.s.b_ij, l.s.a_ji, l.s.b_ji, l.s.target}) h = mix(h, w);
+    for (int k = 0; k < 4; ++k) h = mix(mix(h, l.acc[k]), l.prev[k]);
   }
+  h = mix(h, m.carry);
+  h = mix(h, m.learning ? 1.0 : 0.0);
+  h = mix(h, m.diverged ? 1.0 : 0.0);
+  // the step size RKF45 tries first; before the first step it is the output step
+  h = mix(h, m.drv ? m.drv->h : m.set.step);
   return h;
 }
 

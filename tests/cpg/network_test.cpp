@@ -111,7 +111,8 @@ TEST(Network, AdvancesInWholeSteps) {
   ASSERT_TRUE(n.advance(0.25));
   EXPECT_EQ(n.steps(), 250u);
   EXPECT_DOUBLE_EQ(n.time(), 0.25);
-  EXPECT_NE(message_of([&] { n.advance(0.0105); }).find("whole number of steps"), std::string::npos);
+  // other durations are rounded (tests/cpg/network_faults_test.cpp); negative ones are refused
+  EXPECT_NE(message_of([&] { n.advance(-0.0105); }).find("finite duration >= 0"), std::string::npos);
   EXPECT_EQ(n.steps(), 250u);
 }
 

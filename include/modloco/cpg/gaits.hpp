@@ -33,6 +33,7 @@ std::array<double, 4> gait_targets(const GaitsParams& g, int gait);
 struct Algorithm {
   double amplitude_gain = 0;     ///< amplitude term of the error (AdaptParams::amplitude_gain) (1)
   double amplitude_control = 0;  ///< amplitude regulation (NetworkSettings::amplitude_control) (1/s)
+  AdaptRule rule = AdaptRule::seed;  ///< how the links adapt (AdaptParams::rule)
 };
 
 /// the seed's algorithm as configured (cpg.amplitude_gain, cpg.amplitude_control)
@@ -49,7 +50,8 @@ void validate_gaits(const Scenario& s);
 Network make_quadruped(const Scenario& s, int gait, const std::array<double, 4>& angles,
                        const Algorithm& alg);
 
-/// largest |phase difference - target| over the four links (cycles)
+/// largest |phase difference - target| over the four links (cycles); Network::worst_phase_error() is the same
+/// while the links' targets are `targets`
 double worst_phase_error(const Network& n, const std::array<double, 4>& targets);
 
 /// one ordered transition trial

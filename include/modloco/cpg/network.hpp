@@ -32,9 +32,21 @@ const char* to_string(LinkType t);
 /// parse "a"/"forward", "b"/"recurrent", "c"/"tied"; throws std::invalid_argument otherwise
 LinkType parse_link_type(std::string_view s);
 
-/// constants of the adaptive algorithm (Eq 3.8-3.11)
+/// how an adaptive link sets its weights
+enum class AdaptRule {
+  seed,   ///< gradient descent on the seed's state error of Eq 3.7, with momentum and epochs (Eq 3.8-3.11)
+  phase,  ///< weights set from the measured phase error, of bounded size (docs/oscillators.md)
+};
+
+/// "seed" or "phase"
+const char* to_string(AdaptRule r);
+/// parse "seed" or "phase"; throws std::invalid_argument otherwise
+AdaptRule parse_adapt_rule(std::string_view s);
+
+/// constants of the adaptive algorithm (Eq 3.8-3.11, or the phase rule)
 struct AdaptParams {
-  double eta = 1e-3;           ///< learning rate per error sample (1); seed: 0.001
+  AdaptRule rule = AdaptRule::seed;  ///< the seed's algorithm, or the phase rule beside it
+  double eta = 1e-3;                 ///< learning rate per error sample (1); seed: 0.001
   double interval = 0.01;      ///< time between two error samples (s), whole steps; seed silent, see docs
   double momentum = 0.7;       ///< mu, share of the previous weight change kept (1); seed: 0.7
   bool epoch_updating = true;  ///< accumulate the changes and apply them once per epoch (seed §3.4.3)
@@ -44,10 +56,19 @@ struct AdaptParams {
   /// (the seed's reading); true, the gradient of E_i^2 + E_j^2 through the tie, whose cycle average cancels
   /// (docs/oscillators.md)
   bool tied_backward_error = false;
+  /// seed rule: every weight is clamped to [-max_weight, max_weight] after each change, and the link counts
+  /// the changes that hit the bound (LinkState::clamped) (x unit); 0: unbounded, the seed's
+  double max_weight = 0;
+  /// phase rule: the size sqrt(a^2 + b^2) of a link's weights, as a share of sqrt(E) of the oscillators it
+  /// drives, divided by the number of links driving the busier of them (1)
+  double coupling = 1;
+  /// phase rule: the phase error at which a link pulls hardest (cycles, in (0, 1/2)); a smaller error is
+  /// pulled in proportionally, a larger one less and less, so that twisted states of rings are unstable
+  double lock_width = 0.05;
 };
 
 /// throws std::invalid_argument naming the bad value unless eta >= 0, 0 <= mu < 1, interval > 0, epoch > 0,
-/// gain >= 0
+/// gain >= 0, max_weight >= 0, coupling >= 0 and 0 < lock_width < 1/2
 void validate(const AdaptParams& p);
 
 /// integration settings of a network
@@ -59,7 +80,8 @@ struct NetworkSettings {
   double max_amplitude = 10;      ///< an amplitude above this many sqrt(E) counts as diverged (1)
   /// rate kappa (1/s) of the amplitude regulation, an option beyond the seed (0 = off, the seed's model).
   /// Each step the energy used in Eq 3.5 is scaled by exp(kappa step (1 - A^2/E)), so that the amplitude
-  /// returns to sqrt(E) even while the couplings pump energy into the oscillator; see docs/oscillators.md.
+  /// returns to sqrt(E) even while the couplings pump energy into the oscillator, within [E/4, 4 E]; see
+  /// docs/oscillators.md.
   double amplitude_control = 0;
 };
 
@@ -71,8 +93,11 @@ struct LinkState {
   bool adaptive = false;  ///< false: plain weights that never change
   double target = 0;      ///< target phase difference phi_ij = (theta_i - theta_j)/(2 pi) (cycles)
   double a_ij = 0, b_ij = 0, a_ji = 0, b_ji = 0;  ///< weights (x unit)
-  double error_i = 0;                             ///< last error E_i of Eq 3.7 toward the target (x unit)
-  double error_j = 0;  ///< last error E_j toward -target, recurrent links only (x unit)
+  /// last error E_i of Eq 3.7 toward the target (x unit); phase rule: the phase error psi - psi* (cycles)
+  double error_i = 0;
+  /// last error E_j toward -target, recurrent links only (x unit); phase rule: -error_i (cycles)
+  double error_j = 0;
+  std::uint64_t clamped = 0;  ///< weight changes that hit AdaptParams::max_weight (seed rule) (1)
 };
 
 class Network {
@@ -108,8 +133,10 @@ class Network {
   /// more, once the integration has failed, the state is no longer finite or an amplitude exceeds
   /// max_amplitude sqrt(E) (see diverged()).
   bool step();
-  /// advance by `dt` (s), which must be a whole number of steps (within 1e-6 of one); throws
-  /// std::invalid_argument otherwise. Returns false as soon as a step fails.
+  /// advance by `dt` (s), any finite duration >= 0: as many steps as bring the total of all durations asked
+  /// of advance() nearest to whole steps (halves round up), so that the remainder carries over and repeated
+  /// calls do not drift. Throws std::invalid_argument for a negative or non-finite dt. Returns false as soon
+  /// as a step fails.
   bool advance(double dt);
 
   const NetworkSettings& settings() const;
@@ -144,13 +171,43 @@ class Network {
   double coupling_sum(std::size_t i) const;
 
   LinkState link(std::size_t k) const;
+  /// |phase_difference(i, j) - target| of link k, wrapped into [0, 1/2] (cycles); 0 for a plain link
+  double phase_error(std::size_t k) const;
+  /// the largest phase_error over all adaptive links (cycles); 0 without any
+  double worst_phase_error() const;
 
-  /// FNV-1a over time, states and weights: equal hashes mean bit-identical runs
+  /// FNV-1a over everything that determines the future: time, states, energies, weights, targets, the
+  /// accumulated and the momentum memory of the adaptive links, the remainder of advance(), the learning and
+  /// diverged flags and the integrator's step size. Equal hashes mean bit-identical runs.
   std::uint64_t state_hash() const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// convergence of any network: the worst phase error of its adaptive links below `tolerance` (cycles) without
+/// a break for `hold` (s). Feed it after every step.
+class ConvergenceWatch {
+ public:
+  ConvergenceWatch(double tolerance, double hold) : tol_(tolerance), hold_(hold) {}
+  /// true once the worst phase error has stayed below the tolerance for `hold`
+  bool update(const Network& n) { return update(n.time(), n.worst_phase_error()); }
+  /// the same for an error measured by the caller (cycles) at time t (s)
+  bool update(double t, double error) {
+    if (!(error < tol_)) {
+      since_ = -1;
+      return false;
+    }
+    if (since_ < 0) since_ = t;
+    return t - since_ >= hold_ - 1e-9;
+  }
+  /// start of the current window below the tolerance (s); -1 outside one
+  double since() const { return since_; }
+
+ private:
+  double tol_, hold_;
+  double since_ = -1;
 };
 
 }  // namespace modloco::cpg
