@@ -36,15 +36,6 @@ double mean_amplitude_deg(const Network& n) {
   return a / static_cast<double>(n.size()) / kDeg;
 }
 
-double max_weight(const Network& n) {
-  double w = 0;
-  for (std::size_t k = 0; k < n.link_count(); ++k) {
-    const LinkState l = n.link(k);
-    for (double x : {l.a_ij, l.b_ij, l.a_ji, l.b_ji}) w = std::max(w, std::fabs(x));
-  }
-  return w;
-}
-
 void set_gait(Network& n, const std::array<double, 4>& targets) {
   for (std::size_t k = 0; k < 4; ++k) n.set_target(k, targets[k]);
 }
@@ -263,7 +254,7 @@ TrialResult run_transition_trial(const Scenario& s, int from, int to, int trial,
   }
   if (!r.converged) r.time_s = 0;
   r.amplitude_deg_end = max_amplitude_deg(net);
-  r.weight_max_end = max_weight(net);
+  r.weight_max_end = net.largest_weight();
   return r;
 }
 
@@ -282,7 +273,7 @@ DriftResult run_drift(const Scenario& s, int gait, const Algorithm& alg) {
   const std::uint64_t per_period = std::max<std::uint64_t>(1, steps_for(period, s.cpg.step));
   const std::uint64_t every = std::max<std::uint64_t>(1, steps_for(0.1, s.cpg.step));
   const double t0 = net.time();
-  d.weight_max_start = max_weight(net);
+  d.weight_max_start = net.largest_weight();
   // weights of the second half, for the least-squares slopes
   std::vector<double> ts;
   std::vector<std::array<double, 16>> ws;
@@ -299,7 +290,7 @@ DriftResult run_drift(const Scenario& s, int gait, const Algorithm& alg) {
     if (k % every == 0) {
       d.t.push_back(net.time() - t0);
       d.amplitude_deg.push_back(a);
-      d.weight_max.push_back(max_weight(net));
+      d.weight_max.push_back(net.largest_weight());
       if (2 * k >= total) {
         std::array<double, 16> w{};
         for (std::size_t l = 0; l < 4; ++l) {
@@ -313,7 +304,7 @@ DriftResult run_drift(const Scenario& s, int gait, const Algorithm& alg) {
   }
   d.amplitude_deg_start = n_first ? a_first / static_cast<double>(n_first) : kNaN;
   d.amplitude_deg_end = n_last ? a_last / static_cast<double>(n_last) : kNaN;
-  d.weight_max_end = max_weight(net);
+  d.weight_max_end = net.largest_weight();
   if (ts.size() >= 2) {
     double tm = 0;
     for (double t : ts) tm += t;

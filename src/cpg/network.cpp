@@ -607,6 +607,13 @@ double Network::phase_error(std::size_t k) const {
   return std::fabs(wrap_cycles(phase_difference(l.i, l.j) - l.target));
 }
 
+double Network::largest_weight() const {
+  double w = 0;
+  for (const Link& l : impl_->links)
+    for (double x : {l.s.a_ij, l.s.b_ij, l.s.a_ji, l.s.b_ji}) w = std::max(w, std::fabs(x));
+  return w;
+}
+
 double Network::worst_phase_error() const {
   double worst = 0;
   for (std::size_t k = 0; k < impl_->links.size(); ++k) worst = std::max(worst, phase_error(k));

@@ -45,15 +45,6 @@ bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-double largest_weight(const Network& n) {
-  double w = 0;
-  for (std::size_t k = 0; k < n.link_count(); ++k) {
-    const LinkState l = n.link(k);
-    for (double x : {l.a_ij, l.b_ij, l.a_ji, l.b_ji}) w = std::max(w, std::fabs(x));
-  }
-  return w;
-}
-
 }  // namespace
 
 // GSL's evolve starts a step from the derivative saved at the end of the previous one. After the weights
@@ -173,12 +164,12 @@ TEST(NetworkFaults, RunawayWeightsAreBoundedAndReported) {
   const std::vector<double> angles = {0.1, 2.0, 4.0};
   Network free = ring(angles, 0.25, 0);
   ASSERT_TRUE(free.advance(40.0));
-  EXPECT_GT(largest_weight(free), 5.0);
+  EXPECT_GT(free.largest_weight(), 5.0);
   AdaptParams ap;
   ap.max_weight = 2;
   Network bounded = ring(angles, 0.25, 0, ap);
   ASSERT_TRUE(bounded.advance(40.0));
-  EXPECT_LE(largest_weight(bounded), 2.0);
+  EXPECT_LE(bounded.largest_weight(), 2.0);
   std::uint64_t clamped = 0;
   for (std::size_t k = 0; k < 3; ++k) clamped += bounded.link(k).clamped;
   EXPECT_GT(clamped, 0u);
@@ -243,7 +234,7 @@ TEST(PhaseRule, RingOfThreeWithRegulationLocksFromRandomStarts) {
       ASSERT_TRUE(n.advance(60.0)) << to_string(rule) << " start " << start << " diverged";
       if (rule == AdaptRule::seed) continue;
       EXPECT_LT(n.worst_phase_error(), 0.01) << "start " << start;
-      EXPECT_LE(largest_weight(n), kLeg.amplitude() / 2 * (1 + 1e-12)) << "start " << start;
+      EXPECT_LE(n.largest_weight(), kLeg.amplitude() / 2 * (1 + 1e-12)) << "start " << start;
       for (std::size_t i = 0; i < 3; ++i)
         EXPECT_NEAR(n.amplitude(i), kLeg.amplitude(), 0.02 * kLeg.amplitude());
     }

@@ -175,6 +175,9 @@ class Network {
   double phase_error(std::size_t k) const;
   /// the largest phase_error over all adaptive links (cycles); 0 without any
   double worst_phase_error() const;
+  /// the largest |a_ij|, |b_ij|, |a_ji|, |b_ji| over all links (x unit): with the seed's rule, a value that
+  /// keeps rising says that some targets cannot be met
+  double largest_weight() const;
 
   /// FNV-1a over everything that determines the future: time, states, energies, weights, targets, the
   /// accumulated and the momentum memory of the adaptive links, the remainder of advance(), the learning and
