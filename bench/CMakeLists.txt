@@ -16,3 +16,7 @@ target_link_libraries(modloco_phase_pretest PRIVATE modloco)
 # diagnostics of the fast model's docking bias (docs/performance.md, "Why the fast model docked more")
 add_executable(modloco_fastbias_probe fastbias_probe.cpp)
 target_link_libraries(modloco_fastbias_probe PRIVATE modloco nlohmann_json::nlohmann_json)
+# probes of the oscillator networks: stale derivative, regulation on a ring, runaway weights, the phase rule
+# (docs/oscillators.md)
+add_executable(modloco_cpg_bench cpg_bench.cpp)
+target_link_libraries(modloco_cpg_bench PRIVATE modloco)
