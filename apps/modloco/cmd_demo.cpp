@@ -482,7 +482,7 @@ int run_demo(const DemoOptions& o) {
   progress.stage(4, "replay",
                  group ? "the best gait again, recorded as the second segment" : "the assembly only");
   timing.begin();
-  Trajectory traj = decode_trajectory(read_file(out / "trajectory.mlt"));
+  Trajectory traj = decode_trajectory(read_file(out / "trajectory.mlt", kMaxTrajectoryBytes));
   traj.segments.resize(1);  // the assembly (a killed earlier pass may have added the gait already)
   json best = nullptr;
   if (group) {

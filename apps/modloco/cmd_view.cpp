@@ -61,7 +61,7 @@ int run(const ViewOptions& o) {
   }
   std::string bytes;
   try {
-    bytes = read_file(in);
+    bytes = read_file(in, kMaxTrajectoryBytes);
   } catch (const std::exception& e) {
     std::cerr << "modloco: " << e.what() << (o.trajectory.empty() ? " (was the run made with --record?)" : "")
               << "\n";

@@ -1,13 +1,13 @@
 // Scenario files: TOML through toml++, checked key by key against the parameter table.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <toml++/toml.h>
 
 #include "experiment/param_registry.hpp"
 #include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
+#include "modloco/files.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/types.hpp"
 
@@ -351,14 +351,20 @@ void apply_toml(Scenario& s, std::string_view text, const std::string& source) {
   apply_table(s, t, "", source);
 }
 
-void apply_toml_file(Scenario& s, const std::filesystem::path& file) {
+std::string detail::read_toml_file(const std::filesystem::path& file) {
   std::error_code ec;
-  if (std::filesystem::is_directory(file, ec)) throw ConfigError(file.string(), 0, "", "is a directory, not a file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(file.string(), 0, "", "cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  apply_toml(s, ss.str(), file.string());
+  if (!std::filesystem::exists(file, ec)) throw ConfigError(file.string(), 0, "", "cannot be read");
+  try {
+    return read_file(file, kMaxTomlBytes);
+  } catch (const std::runtime_error& e) {
+    const std::string prefix = file.string() + ": ";  // read_file names the path; ConfigError does too
+    const std::string why = e.what();
+    throw ConfigError(file.string(), 0, "", why.rfind(prefix, 0) == 0 ? why.substr(prefix.size()) : why);
+  }
+}
+
+void apply_toml_file(Scenario& s, const std::filesystem::path& file) {
+  apply_toml(s, detail::read_toml_file(file), file.string());
 }
 
 void set_param(Scenario& s, std::string_view key, std::string_view value, const std::string& source) {

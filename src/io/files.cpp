@@ -2,12 +2,11 @@
 #include "modloco/files.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -60,14 +59,48 @@ void prepare_output_dir(const std::filesystem::path& dir) {
     throw OutputDirError(dir.string() + ": output folder is not writable: " + std::strerror(errno));
 }
 
-std::string read_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(path.string() + ": is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+std::string read_file(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  // O_NONBLOCK: opening a named pipe for reading would wait for a writer; fstat then tells what was opened
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) fail(path, "cannot read");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    ::close(fd);
+    fail(path, "cannot read");
+  }
+  auto refuse = [&](const std::string& why) {
+    ::close(fd);
+    throw std::runtime_error(path.string() + ": " + why);
+  };
+  if (S_ISDIR(st.st_mode)) refuse("is a directory, not a file");
+  if (!S_ISREG(st.st_mode))
+    refuse(std::string("is not a regular file (") +
+           (S_ISFIFO(st.st_mode) ? "a named pipe" : S_ISSOCK(st.st_mode) ? "a socket" : "a device") +
+           "); modloco reads its inputs from ordinary files");
+  const auto too_large = [&](std::uintmax_t size) {
+    refuse("is " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes >> 20) +
+           " MiB this input may have (docs/hardening.md, \"Input limits\")");
+  };
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes) too_large(static_cast<std::uintmax_t>(st.st_size));
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  std::string text;
+  text.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[1 << 16];
+  for (;;) {  // the file may grow while it is read: the limit holds for what is read
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      errno = err;
+      fail(path, "cannot read");
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) too_large(text.size());
+  }
+  ::close(fd);
+  return text;
 }
 
 }  // namespace modloco

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -440,14 +439,7 @@ SweepDesign parse_sweep(const std::string& text, const std::string& source) {
 }
 
 SweepDesign load_sweep(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(file, ec))
-    throw ConfigError(file.string(), 0, "", "is a directory, not a file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(file.string(), 0, "", "cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_sweep(ss.str(), file.string());
+  return parse_sweep(detail::read_toml_file(file), file.string());
 }
 
 SweepRun sweep_run(const SweepDesign& d, std::uint64_t index) {

@@ -132,7 +132,7 @@ SweepStore::SweepStore(const fs::path& dir, const SweepDesign& d) : dir_(dir), d
 
   const fs::path runs = dir / "runs.jsonl";
   if (fs::exists(runs)) {
-    const std::string text = read_file(runs);
+    const std::string text = read_file(runs, kNoInputLimit);
     std::string kept;
     std::size_t start = 0, line_no = 0, dropped = 0;
     while (start < text.size()) {
