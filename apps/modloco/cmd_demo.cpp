@@ -26,6 +26,7 @@
 #include "modloco/locomotion.hpp"
 #include "modloco/optim/driver.hpp"
 #include "modloco/optim/gait_problem.hpp"
+#include "modloco/run_lock.hpp"
 #include "modloco/trajectory.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
@@ -326,6 +327,7 @@ int run_demo(const DemoOptions& o) {
   const json id = identity(s, o.algo, budget);
   const bool continuing = check_folder(out, id, o.resume);
   prepare_output_dir(out);
+  const RunLock lock(out, "demo");  // one demo at a time in a folder (docs/hardening.md, "Run folders")
   if (!continuing) write_file_atomic(out / "demo.json", id.dump(1) + "\n");
   Timing timing(out / "timing.json");
   DemoProgress progress;

@@ -13,6 +13,7 @@
 #include "modloco/optim/algorithms.hpp"
 #include "modloco/optim/driver.hpp"
 #include "modloco/optim/gait_problem.hpp"
+#include "modloco/run_lock.hpp"
 #include "modloco/sweep.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
@@ -86,6 +87,9 @@ int run_optimise(const OptimiseOptions& o) {
   settings.meta_json = meta.dump();
   const optim::Problem problem = optim::gait_problem(s, group, e);
   prepare_output_dir(o.out);
+  const RunLock lock(o.out, "optimise");  // rank 0 only: the other ranks returned above; before workers fork
+  if (!lock.stale_owner().empty())
+    std::cerr << "modloco: optimise: note: took over the lock left by " << lock.stale_owner() << "\n";
   std::unique_ptr<optim::BatchEvaluator> evaluator;
   try {
     if (distributed) {

@@ -18,6 +18,7 @@
 
 #include "modloco/files.hpp"
 #include "modloco/params.hpp"
+#include "modloco/run_lock.hpp"
 
 namespace modloco {
 
@@ -121,14 +122,15 @@ std::string sweep_aggregate_csv(const SweepDesign& d, std::vector<const SweepRec
 std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<const SweepRecord*> records,
                                            const std::filesystem::path& dir, bool* gnuplot_ok = nullptr);
 
-/// a folder that cannot take this sweep (another sweep's results, not empty, locked): bad input, exit 2
+/// a folder that cannot take this sweep (another sweep's results, not empty): bad input, exit 2 (a folder
+/// another run holds is refused with RunLockError)
 class SweepFolderError : public OutputDirError {
  public:
   using OutputDirError::OutputDirError;
 };
 
 /// an output folder of a sweep: sweep.json + sweep.toml, runs.jsonl, aggregate.csv, figures; held under an
-/// exclusive lock while open
+/// RunLock while open
 class SweepStore {
  public:
   /// create or reopen; refuses (SweepFolderError) another sweep's folder, a non-empty non-sweep folder and a
@@ -155,7 +157,7 @@ class SweepStore {
  private:
   std::filesystem::path dir_;
   const SweepDesign& design_;
-  int lock_fd_ = -1;
+  std::optional<RunLock> lock_;
   int append_fd_ = -1;
   std::map<std::uint64_t, SweepRecord> records_;
   std::vector<const SweepRecord*> sorted() const;

@@ -87,24 +87,8 @@ SweepStore::SweepStore(const fs::path& dir, const SweepDesign& d) : dir_(dir), d
                                "); choose a new or empty --out folder");
     }
   }
-  // a POSIX record lock: released when this process dies, and not inherited by forked workers
-  const fs::path lock = dir / ".lock";
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw SweepFolderError(lock.string() + ": cannot open: " + std::strerror(errno));
-  struct flock fl {};
-  fl.l_type = F_WRLCK;
-  fl.l_whence = SEEK_SET;
-  if (::fcntl(lock_fd_, F_SETLK, &fl) != 0) {
-    struct flock who {};
-    who.l_type = F_WRLCK;
-    who.l_whence = SEEK_SET;
-    std::string pid;
-    if (::fcntl(lock_fd_, F_GETLK, &who) == 0 && who.l_type != F_UNLCK)
-      pid = " (pid " + std::to_string(who.l_pid) + ")";
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    throw SweepFolderError(dir.string() + ": another modloco sweep is writing into this folder" + pid);
-  }
+  lock_.emplace(dir, "sweep");  // before anything in the folder is read or changed
+  if (!lock_->stale_owner().empty()) notes_.push_back("took over the lock left by " + lock_->stale_owner());
   for (const auto& e : fs::directory_iterator(dir))
     if (is_stale_temporary(e.path().filename().string())) fs::remove(e.path());
 
@@ -166,7 +150,6 @@ SweepStore::SweepStore(const fs::path& dir, const SweepDesign& d) : dir_(dir), d
 
 SweepStore::~SweepStore() {
   if (append_fd_ >= 0) ::close(append_fd_);
-  if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
 bool SweepStore::done(std::uint64_t run) const {
