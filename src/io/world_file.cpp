@@ -4,12 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "../experiment/param_registry.hpp"
+#include "io/json_input.hpp"
 #include "modloco/files.hpp"
+#include "modloco/module.hpp"
 #include "modloco/version.hpp"
 
 namespace modloco {
@@ -24,6 +27,10 @@ namespace {
 
 constexpr double kMaxPosition = 1e4;  // m: far beyond any arena
 constexpr double kMaxSpeed = 1e6;     // m/s and rad/s: far beyond the explosion thresholds
+constexpr double kMaxJointLimit = kPi / 2;  // rad: the upper end of module.joint_limit's range
+// how far a docked pair's bodies may be from their dock's rel (docs/world-format.md says how these were chosen)
+constexpr double kDockShiftTolerance = 0.01;         // m
+constexpr double kDockTurnTolerance = kPi / 180 * 30;  // rad
 
 constexpr std::array<const char*, kParts> kPartNames = {"long", "short", "wheel_left", "wheel_right"};
 
@@ -127,6 +134,27 @@ class Reader {
   std::string src_;
 };
 
+// A dock's `rel` is where b's docked part sat relative to a's when the dock formed; the dock holds it there up
+// to its stops and its give, so the bodies of a world modloco saved are never far from it. A rel far from them
+// would make the loader pull b across to it and the solver fling the group apart.
+void check_dock_pose(const Reader& r, const WorldState& st, const Dock& d, const std::string& p) {
+  // which part a face is on does not depend on the module's dimensions
+  const int pa = static_cast<int>(face_geometry(ModuleParams{}, d.a.face).part);
+  const int pb = static_cast<int>(face_geometry(ModuleParams{}, d.b.face).part);
+  const Pose now = relative(st.modules[d.a.module].bodies[pa].pose, st.modules[d.b.module].bodies[pb].pose);
+  const double shift = norm(now.pos - d.rel.pos);
+  const Quat turn = qmul(qconj(d.rel.q), now.q);
+  const double angle = 2 * std::acos(std::min(1.0, std::abs(turn[0])));
+  auto off = [&](const char* what, double value, double unit, const char* unit_name, double limit) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%.4g %s %s where rel puts it (tolerance %.4g %s, docs/world-format.md)",
+                  value / unit, unit_name, what, limit / unit, unit_name);
+    r.fail(p + ".rel", std::string("inconsistent with the bodies: b's docked part is ") + buf);
+  };
+  if (!(shift <= kDockShiftTolerance)) off("away from", shift, 1e-3, "mm", kDockShiftTolerance);
+  if (!(angle <= kDockTurnTolerance)) off("turned from", angle, kPi / 180, "degrees", kDockTurnTolerance);
+}
+
 }  // namespace
 
 std::string world_to_text(const WorldState& st, const std::string& hash) {
@@ -176,9 +204,11 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
   const Reader r(source);
   json doc;
   try {
-    doc = json::parse(text);
+    doc = detail::parse_json_unique_keys(text);
   } catch (const json::exception& e) {
     r.fail("", std::string("not valid JSON: ") + e.what());
+  } catch (const detail::DuplicateJsonKey& e) {
+    r.fail(e.field(), "given twice (a field appears once)");
   }
   if (!doc.is_object()) r.fail("", "expected a JSON object");
   r.only(doc, "", {"format", "version", "modloco_version", "config_hash", "time", "steps", "ode_seed", "exploded",
@@ -215,8 +245,15 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     m.legs = r.boolean(mj, p, "legs");
     m.mode = static_cast<Mode>(r.integer(mj, p, "mode", 0, 2));
     m.mode_time = r.number(mj, p, "mode_time");
+    if (m.mode_time < 0) r.fail(p + ".mode_time", "negative");
     m.passive = r.boolean(mj, p, "passive");
     m.target = r.array<2>(mj, p, "target");
+    // no scenario's joints reach beyond ±pi/2 (module.joint_limit's range), so such a target is damage; one
+    // within that but beyond this scenario's limit is clamped to it when the world is built, as the API does
+    for (int k = 0; k < 2; ++k)
+      if (std::abs(m.target[k]) > kMaxJointLimit)
+        r.fail(p + ".target[" + std::to_string(k) + "]",
+               "value " + detail::format_double(m.target[k]) + " beyond ±pi/2 rad, the widest joint limit");
     m.wheel_speed = r.array<2>(mj, p, "wheel_speed");
     m.joint_angle = r.array<2>(mj, p, "joint_angle");
     const json& bodies = r.member(mj, p, "bodies");
@@ -230,6 +267,8 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     const json& rng = r.member(w, p + ".wander", "rng");
     if (!rng.is_array() || rng.size() != 4) r.fail(p + ".wander.rng", "expected 4 integers");
     for (int k = 0; k < 4; ++k) m.wander.rng[k] = r.unsigned_int(rng[k], p + ".wander.rng[" + std::to_string(k) + "]");
+    if (m.wander.rng == Rng::State{})
+      r.fail(p + ".wander.rng", "all zero: xoshiro256** never leaves that state (it would draw 0 forever)");
     m.wander.left = r.number(w, p + ".wander", "left");
     m.wander.right = r.number(w, p + ".wander", "right");
     m.wander.clock = r.number(w, p + ".wander", "clock");
@@ -264,6 +303,7 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     r.only(rel, p + ".rel", {"pos", "quat"});
     d.rel.pos = r.bounded(rel, p + ".rel", "pos", 1.0, "m (docked parts are centimetres apart)");
     d.rel.q = r.unit_quat(rel, p + ".rel", "quat");
+    check_dock_pose(r, st, d, p);
     st.docks.push_back(d);
   }
   return st;

@@ -177,3 +177,76 @@ TEST(WorldFile, MissingOrDirectoryPathIsRefused) {
   EXPECT_THROW(load_world_file("/nonexistent/world.json"), WorldFileError);
   EXPECT_THROW(load_world_file("/tmp"), WorldFileError);
 }
+
+// issue 22, item 9: nlohmann keeps the last of a repeated key; the loader refuses the file and names the key
+TEST(WorldFile, AKeyGivenTwiceIsRefused) {
+  const std::string& good = saved_text();
+  expect_refused(replace_once(good, "\"mode_time\": ", "\"mode_time\": 1.0, \"mode_time\": "), "modules[0].mode_time",
+                 "given twice");
+  expect_refused(replace_once(good, "\"exploded\": ", "\"exploded\": true, \"exploded\": "), "exploded", "given twice");
+  expect_refused(replace_once(good, "\"face\": ", "\"face\": \"long_top\", \"face\": "), "docks[0].a.face",
+                 "given twice");
+}
+
+TEST(WorldFile, ANegativeModeTimeAndAnAllZeroGeneratorAreRefused) {
+  const std::string& good = saved_text();
+  expect_refused(replace_once(good, "\"mode_time\": ", "\"mode_time\": -0.5, \"x\": "), "modules[0].mode_time",
+                 "negative");
+  nlohmann::json j = nlohmann::json::parse(good);
+  j["modules"][1]["wander"]["rng"] = {0, 0, 0, 0};
+  expect_refused(j.dump(1), "modules[1].wander.rng", "all zero");
+  j["modules"][1]["wander"]["rng"] = {0, 0, 0, 1};  // any other state is a valid one
+  EXPECT_NO_THROW(world_from_text(j.dump(1), "w.json"));
+}
+
+// issue 22, item 3: the API clamps joint targets to the joint limit; a world file's targets went in as written
+TEST(WorldFile, JointTargetsBeyondEveryLimitAreRefusedAndBeyondTheScenariosAreClamped) {
+  nlohmann::json j = nlohmann::json::parse(saved_text());
+  j["modules"][0]["target"] = {2.5, 0.0};
+  expect_refused(j.dump(1), "modules[0].target[0]", "beyond ±pi/2");
+  j["modules"][0]["target"] = {0.0, -kPi / 2};  // the widest limit itself is a target some scenario allows
+  EXPECT_NO_THROW(world_from_text(j.dump(1), "w.json"));
+
+  Scenario s = small_scene();
+  s.module.joint_limit = 0.5;
+  j["modules"][0]["target"] = {1.2, -0.3};
+  j["modules"][1]["target"] = {-kPi / 2, 0.7};
+  World w(s, world_from_text(j.dump(1), "w.json"));
+  const WorldState st = w.state();
+  EXPECT_EQ(st.modules[0].target, (std::array<double, 2>{0.5, -0.3}));
+  EXPECT_EQ(st.modules[1].target, (std::array<double, 2>{-0.5, 0.5}));
+  // as the API does it
+  w.set_joint_target(2, 0, 1.2);
+  EXPECT_EQ(w.state().modules[2].target[0], 0.5);
+}
+
+// issue 22, item 5: a dock whose rel disagrees with its modules' bodies was accepted (and then flung the group)
+TEST(WorldFile, ADockRelInconsistentWithTheBodiesIsRefused) {
+  nlohmann::json j = nlohmann::json::parse(saved_text());
+  ASSERT_FALSE(j["docks"].empty());
+  const nlohmann::json good_rel = j["docks"][0]["rel"];
+  j["docks"][0]["rel"]["pos"][0] = good_rel["pos"][0].get<double>() + 0.9;
+  expect_refused(j.dump(1), "docks[0].rel", "inconsistent with the bodies");
+  j["docks"][0]["rel"]["pos"][0] = good_rel["pos"][0].get<double>() + 0.02;  // 2 cm: beyond the tolerance
+  expect_refused(j.dump(1), "docks[0].rel", "mm away from where rel puts it");
+  j["docks"][0]["rel"] = good_rel;
+  const double a = 0.7;  // 40 degrees about z on top of the recorded turn
+  const Quat extra{std::cos(a / 2), 0, 0, std::sin(a / 2)};
+  const Quat q{good_rel["quat"][0].get<double>(), good_rel["quat"][1].get<double>(), good_rel["quat"][2].get<double>(),
+               good_rel["quat"][3].get<double>()};
+  const Quat turned = qmul(q, extra);
+  j["docks"][0]["rel"]["quat"] = {turned[0], turned[1], turned[2], turned[3]};
+  expect_refused(j.dump(1), "docks[0].rel", "degrees turned from where rel puts it");
+  // small disagreements, as a dock's give leaves them, pass
+  j["docks"][0]["rel"] = good_rel;
+  j["docks"][0]["rel"]["pos"][1] = good_rel["pos"][1].get<double>() + 0.002;
+  EXPECT_NO_THROW(world_from_text(j.dump(1), "w.json"));
+}
+
+// the worlds modloco ships and its fuzz seeds hold docks made by both physics models: all within the tolerance
+TEST(WorldFile, ShippedWorldsPassTheDockPoseCheck) {
+  const std::string src = MODLOCO_SOURCE_DIR;
+  for (const char* f : {"/data/groups/chain4.json", "/data/groups/chain8.json",
+                        "/data/fuzz/world/seeds/six-modules-one-dock.json", "/data/fuzz/world/seeds/chain4.json"})
+    EXPECT_NO_THROW(load_world_file(src + f)) << f;
+}
