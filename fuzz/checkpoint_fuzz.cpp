@@ -10,6 +10,7 @@
 // own identity when it has one, so one corpus covers every algorithm. gnuplot is kept off PATH: the figure
 // is not what is being tested.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
@@ -59,6 +60,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Encoding enc = Encoding::harmonic;
   double spent = 0;
   std::uint64_t rows = 0;
+  std::string best = "0";
   const json peek = json::parse(text, nullptr, false);
   if (peek.is_object()) {
     if (auto id = peek.find("identity"); id != peek.end() && id->is_object()) {
@@ -79,6 +81,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (auto r = peek.find("log_rows"); r != peek.end() && r->is_number_unsigned())
       rows = std::min<std::uint64_t>(r->get<std::uint64_t>(), 100000);
+    // the loader checks the log's last best against the checkpoint's, as the driver writes both
+    if (auto b = peek.find("best"); b != peek.end() && b->is_object())
+      if (auto f = b->find("fitness"); f != b->end() && f->is_number()) {
+        char buf[64];
+        const auto res = std::to_chars(buf, buf + sizeof buf, f->get<double>());
+        best = std::string(buf, res.ptr);
+      }
   }
   const optim::Problem problem = gait_problem(setup, enc);
   // resume for at most a couple of evaluations more than the checkpoint has spent
@@ -89,7 +98,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::filesystem::create_directories(dir);
   fuzz::write_bytes(dir / "checkpoint", text);
   std::string log = "step,evaluations,sim_seconds,best,current,temperature\n";
-  for (std::uint64_t i = 0; i < rows; ++i) log += std::to_string(i) + ",0,0,0,0,\n";
+  for (std::uint64_t i = 0; i < rows; ++i) log += std::to_string(i) + ",0,0," + (i + 1 == rows ? best : "0") + ",0,\n";
   fuzz::write_bytes(dir / "log.csv", log);
 
   optim::SerialEvaluator evaluator(problem);

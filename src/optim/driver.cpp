@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>
 #include <cctype>
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <pagmo/algorithm.hpp>
 #include <pagmo/population.hpp>
@@ -27,6 +29,7 @@
 #include "modloco/plot.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/version.hpp"
+#include "io/json_input.hpp"
 #include "optim/bridge.hpp"
 #include "optim/registry.hpp"
 #include "optim/uda.hpp"
@@ -142,12 +145,6 @@ json genes_json(const Genes& g) {
   return a;
 }
 
-Genes genes_from(const json& a) {
-  Genes g;
-  for (const auto& v : a) g.push_back(v.get<double>());
-  return g;
-}
-
 // a checkpoint's numbers as the driver writes them: counts non-negative integers, seconds finite and >= 0,
 // fitnesses finite. Anything else is damage: cast as it stands it would be undefined (1e300 to an integer)
 // or resume into a budget that is never reached (a negative sim_seconds).
@@ -168,6 +165,32 @@ double seconds_at(const json& j, const char* key, const std::string& source) {
   const double v = finite_at(j, key, source);
   if (v < 0) damaged(source, std::string(key) + " is negative");
   return v;
+}
+// an object holding exactly these keys: a checkpoint is written whole by this program, so anything else is damage
+void only_keys(const json& j, const std::string& where, std::initializer_list<const char*> keys,
+               const std::string& source) {
+  if (!j.is_object()) damaged(source, (where.empty() ? "the file" : where) + " is not an object");
+  for (const char* k : keys)
+    if (!j.contains(k)) damaged(source, where + (where.empty() ? "" : ".") + k + " is missing");
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; }))
+      damaged(source, where + (where.empty() ? "" : ".") + it.key() + " is not a checkpoint field");
+}
+// the best point: as many genes as the problem has, each inside its bounds (evaluate refuses any other)
+Genes genes_at(const json& j, const Problem& p, const std::string& source) {
+  const json& a = j.at("genes");
+  if (!a.is_array() || a.size() != p.dimension())
+    damaged(source, "best.genes is not an array of " + std::to_string(p.dimension()) + " numbers");
+  Genes g;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!a[i].is_number()) damaged(source, "best.genes[" + std::to_string(i) + "] is not a number");
+    const double v = a[i].get<double>();
+    if (!(v >= p.lower[i] && v <= p.upper[i]))
+      damaged(source, "best.genes[" + std::to_string(i) + "] = " + fmt(v) + " is outside [" + fmt(p.lower[i]) +
+                          ", " + fmt(p.upper[i]) + "]");
+    g.push_back(v);
+  }
+  return g;
 }
 
 const char* status_name(RunStatus s, bool running) {
@@ -401,8 +424,8 @@ class Run {
   void load(const std::string& text, const std::string& source) {
     json j;
     try {
-      j = json::parse(text);
-      if (j.at("format") != "modloco optimisation checkpoint")
+      j = modloco::detail::parse_json_unique_keys(text);
+      if (!j.is_object() || !j.contains("format") || j.at("format") != "modloco optimisation checkpoint")
         throw OutputDirError(source + ": not a modloco optimisation checkpoint");
       if (j.at("version") != kCheckpointVersion)
         throw OutputDirError(source + ": checkpoint version " + j.at("version").dump() +
@@ -412,6 +435,8 @@ class Run {
       const std::string archive = j.at("pagmo").get<std::string>();
       if (j.at("pagmo_check").get<std::string>() != hex(fnv1a(archive)))
         damaged(source, "the pagmo archive does not match its check (the file was changed after it was written)");
+      only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
+                        "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check"}, source);
       const json mine = identity();
       const json& theirs = j.at("identity");
       for (auto it = mine.begin(); it != mine.end(); ++it)
@@ -419,19 +444,31 @@ class Run {
           throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
                                       (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
                                       ", this run's is " + it.value().dump());
+      if (!(seconds_at(j, "budget_seconds", source) > 0)) damaged(source, "budget_seconds is not positive");
       step_ = count_at(j, "step", source);
       empty_steps_ = count_at(j, "empty_steps", source);
       log_rows_ = count_at(j, "log_rows", source);
+      // one log row per step and one for the initial population, which is step 0
+      if (log_rows_ != step_ + 1)
+        damaged(source, "log_rows " + std::to_string(log_rows_) + " for step " + std::to_string(step_) +
+                            " (a checkpoint is written with one row per step and one for the start)");
+      if (empty_steps_ > step_) damaged(source, "empty_steps is more than step");
+      const std::uint64_t evaluations = count_at(j, "evaluations", source);
+      const double sim_seconds = seconds_at(j, "sim_seconds", source);
       detail::Best b;
       const json& jb = j.at("best");
+      only_keys(jb, "best", {"genes", "fitness", "info", "sim_seconds", "at_evaluation", "at_seconds"}, source);
+      if (!jb.at("info").is_string()) damaged(source, "best.info is not a string");
       b.valid = true;
-      b.genes = genes_from(jb.at("genes"));
+      b.genes = genes_at(jb, problem_, source);
       b.eval = {finite_at(jb, "fitness", source), jb.at("info").get<std::string>(),
                 seconds_at(jb, "sim_seconds", source)};
       b.at_evaluation = count_at(jb, "at_evaluation", source);
       b.at_seconds = seconds_at(jb, "at_seconds", source);
-      ledger_->restore(count_at(j, "evaluations", source), seconds_at(j, "sim_seconds", source), std::move(b),
-                       count_at(j, "unused_prefetch", source));
+      if (b.at_evaluation < 1 || b.at_evaluation > evaluations)
+        damaged(source, "best.at_evaluation is not one of the " + std::to_string(evaluations) + " evaluations");
+      if (b.at_seconds > sim_seconds) damaged(source, "best.at_seconds is later than sim_seconds");
+      ledger_->restore(evaluations, sim_seconds, std::move(b), count_at(j, "unused_prefetch", source));
       std::istringstream ss(archive);
       boost::archive::text_iarchive ia(ss);
       pagmo::algorithm algo;
@@ -444,6 +481,8 @@ class Run {
       damaged(source, "archive holds an impossible size (out of memory)");
     } catch (const json::exception& e) {
       throw OutputDirError(source + ": damaged checkpoint: " + e.what());
+    } catch (const modloco::detail::DuplicateJsonKey& e) {
+      damaged(source, e.what());
     } catch (const boost::archive::archive_exception& e) {
       throw OutputDirError(source + ": damaged checkpoint state: " + e.what());
     }
@@ -470,6 +509,9 @@ class Run {
         inside = x[g] >= problem_.lower[g] && x[g] <= problem_.upper[g];
       if (!inside || f.size() != 1 || !std::isfinite(f[0]))
         damaged(source, "individual " + std::to_string(i) + " of the population is outside the problem");
+      // every individual was evaluated, so none is fitter than the best of all evaluations
+      if (-f[0] > ledger_->best().eval.fitness)
+        damaged(source, "individual " + std::to_string(i) + " of the population is fitter than best.fitness");
     }
   }
 
@@ -505,6 +547,22 @@ class Run {
     }
     if (text.compare(0, std::strlen(kLogHeader), kLogHeader) != 0)
       throw OutputDirError(p.string() + ": not a modloco optimisation log");
+    // the checkpoint is written after its step's row, so that row's best (written as fmt writes it) is the
+    // checkpoint's best: a best.fitness edited alone (1e308) is refused rather than reported as found
+    const std::size_t last = text.rfind('\n', pos - 2) + 1;
+    std::string best_field;
+    std::size_t field_start = last;
+    for (int field = 0; field < 4 && field_start < pos; ++field) {
+      const std::size_t comma = text.find(',', field_start);
+      if (comma == std::string::npos || comma >= pos) break;
+      if (field == 3) best_field = text.substr(field_start, comma - field_start);
+      field_start = comma + 1;
+    }
+    const std::string mine = fmt(ledger_->best().eval.fitness);
+    if (best_field != mine)
+      throw OutputDirError(dir_.string() + "/checkpoint: damaged checkpoint: best.fitness " + mine +
+                           " is not the best of the log's last row (" +
+                           (best_field.empty() ? std::string("none") : best_field) + ")");
     if (pos != text.size()) write_file_atomic(p, text.substr(0, pos));
   }
 
