@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "modloco/config.hpp"
+#include "modloco/csv.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/version.hpp"
 
@@ -648,48 +649,43 @@ std::string gaits_json(const Scenario& s, const GaitsResult& r) {
 }
 
 std::string demo_csv(const DemoRun& d) {
-  std::string out;
-  for (std::size_t c = 0; c < demo_csv_header().size(); ++c) {
-    if (c) out += ',';
-    out += demo_csv_header()[c];
-  }
-  out += '\n';
+  std::string out = csv_row(std::vector<std::string>(demo_csv_header().begin(), demo_csv_header().end()));
   char buf[32];
   for (const auto& row : d.rows) {
+    std::vector<std::string> fields;
     for (std::size_t c = 0; c < row.size(); ++c) {
       std::snprintf(buf, sizeof buf, c == 0 ? "%.3f" : "%.6g", row[c]);
-      if (c) out += ',';
-      out += buf;
+      fields.push_back(buf);
     }
-    out += '\n';
+    out += csv_row(fields);
   }
   return out;
 }
 
 std::string drift_csv(const GaitsResult& r) {
-  std::string out = "t_since_converged";
+  std::vector<std::string> header = {"t_since_converged"};
   std::size_t rows = 0;
   for (const VariantResult& v : r.variants)
     for (const DriftResult& d : v.drift) {
       const std::string p = v.name + "_" + gait_name(d.gait);
-      out.append(",").append(p).append("_amplitude_deg,").append(p).append("_weight_max");
+      header.push_back(p + "_amplitude_deg");
+      header.push_back(p + "_weight_max");
       rows = std::max(rows, d.t.size());
     }
-  out += '\n';
-  char buf[32];
+  std::string out = csv_row(header);
+  auto printed = [](const char* format, double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, format, v);
+    return std::string(buf);
+  };
   for (std::size_t k = 0; k < rows; ++k) {
-    std::snprintf(buf, sizeof buf, "%.3f", 0.1 * static_cast<double>(k));
-    out += buf;
+    std::vector<std::string> fields = {printed("%.3f", 0.1 * static_cast<double>(k))};
     for (const VariantResult& v : r.variants)
       for (const DriftResult& d : v.drift) {
-        if (k < d.t.size()) {
-          std::snprintf(buf, sizeof buf, ",%.6g,%.6g", d.amplitude_deg[k], d.weight_max[k]);
-          out += buf;
-        } else {
-          out += ",,";
-        }
+        fields.push_back(k < d.t.size() ? printed("%.6g", d.amplitude_deg[k]) : "");
+        fields.push_back(k < d.t.size() ? printed("%.6g", d.weight_max[k]) : "");
       }
-    out += '\n';
+    out += csv_row(fields);
   }
   return out;
 }

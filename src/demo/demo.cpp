@@ -3,8 +3,10 @@
 #include "modloco/demo.hpp"
 
 #include <cstdio>
+#include <string>
 
 #include "modloco/config.hpp"
+#include "modloco/csv.hpp"
 #include "modloco/files.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/results.hpp"
@@ -14,14 +16,18 @@
 namespace modloco {
 
 std::string assembly_metrics_csv(const AssemblyRun& run) {
-  std::string csv = "time,components,mean_group_size,mean_connections_per_module,docks,largest_group\n";
-  for (const auto& smp : run.series) {
-    char line[160];
-    std::snprintf(line, sizeof line, "%.3f,%d,%.6g,%.6g,%d,%d\n", smp.time, smp.metrics.components,
-                  smp.metrics.mean_group_size, smp.metrics.mean_connections_per_module, smp.metrics.docks,
-                  smp.metrics.largest_group);
-    csv += line;
-  }
+  std::string csv =
+      csv_row({"time", "components", "mean_group_size", "mean_connections_per_module", "docks", "largest_group"});
+  auto printed = [](const char* format, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return std::string(buf);
+  };
+  for (const auto& smp : run.series)
+    csv += csv_row({printed("%.3f", smp.time), std::to_string(smp.metrics.components),
+                    printed("%.6g", smp.metrics.mean_group_size),
+                    printed("%.6g", smp.metrics.mean_connections_per_module), std::to_string(smp.metrics.docks),
+                    std::to_string(smp.metrics.largest_group)});
   return csv;
 }
 

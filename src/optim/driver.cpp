@@ -25,6 +25,7 @@
 #include <new>
 #include <stdexcept>
 
+#include "modloco/csv.hpp"
 #include "modloco/files.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/rng.hpp"
@@ -115,8 +116,8 @@ struct LogRow {
   double sim_seconds, best, current;
   std::optional<double> temperature;
   std::string text() const {
-    return std::to_string(step) + "," + std::to_string(evaluations) + "," + fmt(sim_seconds) + "," +
-           fmt(best) + "," + fmt(current) + "," + (temperature ? fmt(*temperature) : std::string()) + "\n";
+    return csv_row({std::to_string(step), std::to_string(evaluations), fmt(sim_seconds), fmt(best), fmt(current),
+                    temperature ? fmt(*temperature) : std::string()});
   }
 };
 

@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "modloco/csv.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/sweep.hpp"
 #include "sweep/commands.hpp"
@@ -104,29 +105,31 @@ std::string sweep_aggregate_csv(const SweepDesign& d, std::vector<const SweepRec
   const auto stats = per_setting(d, std::move(records));
   const auto& names = sweep_metric_names(d.command);
   const auto& spec = detail::sweep_command_spec(d.command);
-  std::ostringstream o;
-  o << "setting";
-  for (const auto& a : d.axes) o << "," << a.key;
-  o << ",runs";
-  if (!spec.flag.empty()) o << "," << spec.flag;
-  for (const auto& m : names) o << "," << m << "_mean," << m << "_sd" << (spec.counts ? "," + m + "_n" : "");
-  o << "\n";
-  for (std::size_t st = 0; st < d.settings(); ++st) {
-    o << st;
-    const auto c = d.coordinates(st);
-    for (std::size_t a = 0; a < d.axes.size(); ++a) o << "," << d.axes[a].values[c[a]];
-    o << "," << stats[st].runs;
-    if (!spec.flag.empty()) o << "," << stats[st].exploded;
-    for (const Stat& s : stats[st].metrics) {
-      o << ",";
-      if (s.n > 0) o << num(s.mean);
-      o << ",";
-      if (s.n > 1) o << num(s.sd);
-      if (spec.counts) o << "," << s.n;
-    }
-    o << "\n";
+  std::vector<std::string> header = {"setting"};
+  for (const auto& a : d.axes) header.push_back(a.key);
+  header.push_back("runs");
+  if (!spec.flag.empty()) header.push_back(spec.flag);
+  for (const auto& m : names) {
+    header.push_back(m + "_mean");
+    header.push_back(m + "_sd");
+    if (spec.counts) header.push_back(m + "_n");
   }
-  return o.str();
+  // a swept value is any text (a string parameter, a file name): csv_row quotes what needs it
+  std::string o = csv_row(header);
+  for (std::size_t st = 0; st < d.settings(); ++st) {
+    std::vector<std::string> row = {std::to_string(st)};
+    const auto c = d.coordinates(st);
+    for (std::size_t a = 0; a < d.axes.size(); ++a) row.push_back(d.axes[a].values[c[a]]);
+    row.push_back(std::to_string(stats[st].runs));
+    if (!spec.flag.empty()) row.push_back(std::to_string(stats[st].exploded));
+    for (const Stat& s : stats[st].metrics) {
+      row.push_back(s.n > 0 ? num(s.mean) : "");
+      row.push_back(s.n > 1 ? num(s.sd) : "");
+      if (spec.counts) row.push_back(std::to_string(s.n));
+    }
+    o += csv_row(row);
+  }
+  return o;
 }
 
 std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<const SweepRecord*> records,
