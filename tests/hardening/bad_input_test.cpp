@@ -2,6 +2,7 @@
 // print exactly one message on stderr (one line, naming the problem in the manifest's words) and nothing on
 // stdout, and leave no output behind: the --out folder absent, or a folder given to it unchanged.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -51,13 +52,15 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
   return s;
 }
 
-// every regular file below `root`, with its bytes
+// every regular file below `root`, with its bytes (a sparse file the setup made beyond an input limit: its size)
 std::map<std::string, std::string> snapshot(const fs::path& root) {
   std::map<std::string, std::string> m;
   if (!fs::exists(root)) return m;
-  for (const auto& e : fs::recursive_directory_iterator(root))
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    const bool large = e.is_regular_file() && e.file_size() > (64u << 20);
     m[fs::relative(e.path(), root).string() + (e.is_directory() ? "/" : "")] =
-        e.is_regular_file() ? modloco::test::slurp(e.path()) : "";
+        !e.is_regular_file() ? "" : large ? "size " + std::to_string(e.file_size()) : modloco::test::slurp(e.path());
+  }
   return m;
 }
 
@@ -92,6 +95,11 @@ TEST_P(BadInput, ExitsTwoWithOneMessageAndNoOutput) {
         "\"exploded\": false, \"explosion\": \"\", \"docks\": [], \"modules\": [";
     for (int i = 0; i < 1000000; ++i) doc += i ? ",{}" : "{}";
     modloco::test::write_text(expand(setup.at(1)), doc + "]}\n");
+  } else if (setup[0] == "mkfifo") {  // a named pipe nobody writes to: reading it would wait forever
+    ASSERT_EQ(::mkfifo(expand(setup.at(1)).c_str(), 0644), 0);
+  } else if (setup[0] == "sparse") {  // a file of that many bytes, none of them written to the disk
+    std::ofstream(expand(setup.at(1))).close();
+    fs::resize_file(expand(setup.at(1)), std::stoull(setup.at(2)));
   } else {
     ASSERT_EQ(c.setup, "-") << "unknown setup";
   }
@@ -111,8 +119,8 @@ TEST_P(BadInput, ExitsTwoWithOneMessageAndNoOutput) {
   EXPECT_EQ(lines[0].rfind("modloco: ", 0), 0u);
   for (const auto& w : c.words) EXPECT_NE(lines[0].find(w), std::string::npos) << "the message does not say '" << w << "'";
 
-  // nothing written: the case's folder holds what the setup made, and no more (a sweep takes its folder's
-  // lock before it reads the manifest, so a .lock may appear beside a damaged one)
+  // nothing written: the case's folder holds what the setup made, and no more (a run folder's lock is taken
+  // before the folder is read and removed when the command ends; a .lock left by a crash would be ignored here)
   auto after = snapshot(dir);
   if (!before.count("out/.lock")) after.erase("out/.lock");
   EXPECT_EQ(after, before) << "files were made or changed";
