@@ -24,6 +24,7 @@ TEST(Csv, AggregateQuotesASweptValueWithAComma) {
   const SweepDesign d = parse_sweep(R"([sweep]
 command = "assemble"
 seed = 1
+repetitions = 1
 [base]
 assembly.modules = 2
 assembly.time = 0.1
