@@ -26,11 +26,14 @@ std::string assembly_metrics_csv(const AssemblyRun& run) {
 }
 
 std::string assembly_metrics_plot_script() {
+  // the offsets pad each range: the last values are usually an extreme of the curve and would lie on the border;
+  // steps, since a sampled value holds until the next sample
   return "set datafile separator ','\nset key autotitle columnhead\nset multiplot layout 3,1 title "
          "'assembly'\n"
-         "set xlabel 'time (s)'\nset ylabel 'components'\nplot 'metrics.csv' using 1:2 with lines notitle\n"
-         "set ylabel 'mean group size'\nplot 'metrics.csv' using 1:3 with lines notitle\n"
-         "set ylabel 'connections per module'\nplot 'metrics.csv' using 1:4 with lines notitle\n";
+         "set grid\nset autoscale xfixmax\nset offsets 0, graph 0.02, graph 0.08, graph 0.08\n"
+         "set xlabel 'time (s)'\nset ylabel 'components'\nplot 'metrics.csv' using 1:2 with steps lw 1.5 notitle\n"
+         "set ylabel 'mean group size'\nplot 'metrics.csv' using 1:3 with steps lw 1.5 notitle\n"
+         "set ylabel 'connections per module'\nplot 'metrics.csv' using 1:4 with steps lw 1.5 notitle\n";
 }
 
 bool write_assembly_files(const std::filesystem::path& dir, const Scenario& s, World& world,
