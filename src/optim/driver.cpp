@@ -183,7 +183,7 @@ const char* status_name(RunStatus s, bool running) {
   return "?";
 }
 
-std::string plot_script(const std::string& title, double total_seconds) {
+std::string plot_script(const std::string& title, const std::string& fitness_label, double total_seconds) {
   double div = 1;
   std::string unit = "s";
   if (total_seconds >= 2 * 86400) {
@@ -200,12 +200,15 @@ std::string plot_script(const std::string& title, double total_seconds) {
   s << "set datafile separator ','\n"
     << "set title '" << title << "'\n"
     << "set xlabel 'cumulative simulated time (" << unit << ")'\n"
-    << "set ylabel 'fitness'\n"
-    << "set grid\nset key bottom right\n"
+    << "set ylabel '" << (fitness_label.empty() ? "fitness" : fitness_label) << "'\n"
+    // padded ranges: the best so far ends on the largest value at the last time, which lay on the border
+    << "set grid\nset autoscale xfixmax\nset offsets 0, graph 0.02, graph 0.05, graph 0.05\n"
+    << "set key bottom right box opaque\n"
+    // the points over the line, orange and larger: light blue at size 0.4, the key's sample was invisible
     << "plot 'log.csv' skip 1 using ($3/" << fmt(div)
-    << "):5 with points pt 7 ps 0.4 lc rgb '#9ecae1' title 'current', \\\n"
+    << "):4 with steps lw 2 lc rgb '#08519c' title 'best so far', \\\n"
     << "     'log.csv' skip 1 using ($3/" << fmt(div)
-    << "):4 with steps lw 2 lc rgb '#08519c' title 'best so far'\n";
+    << "):5 with points pt 7 ps 0.9 lc rgb '#f16913' title 'current'\n";
   return s.str();
 }
 
@@ -534,9 +537,13 @@ class Run {
   bool plot() const {
     const std::string title =
         settings_.algo + ", seed " + std::to_string(settings_.seed) + ": " + problem_.name;
-    std::string safe;
-    for (char c : title) safe += (c == '\'' ? '"' : c);
-    return plot_with_gnuplot(dir_, "progress", plot_script(safe, ledger_->sim_seconds()));
+    const auto safe = [](const std::string& text) {  // both go inside '...' in the script
+      std::string out;
+      for (char c : text) out += (c == '\'' ? '"' : c);
+      return out;
+    };
+    return plot_with_gnuplot(dir_, "progress",
+                             plot_script(safe(title), safe(problem_.fitness_label), ledger_->sim_seconds()));
   }
 
   const Problem& problem_;

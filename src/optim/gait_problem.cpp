@@ -2,6 +2,7 @@
 // MPI ranks (from a context string, so ranks need no shared file system) and inside sweeps.
 #include "modloco/optim/gait_problem.hpp"
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -56,6 +57,9 @@ Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e) {
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   Problem p;
   p.name = gait_problem_name(group, e);
+  char label[96];
+  std::snprintf(label, sizeof label, "fitness: distance covered in %g s (m)", s.locomotion.eval_time);
+  p.fitness_label = label;
   const std::size_t n = genome_size(w, e);
   p.lower.assign(n, 0.0);
   p.upper.assign(n, 1.0);

@@ -81,3 +81,12 @@ TEST(StepCheck, TheNumberOfFinerRunsFollowsTheParameterAndTheirTimeIsCounted) {
   ASSERT_EQ(half.finer_runs.size(), 1u);
   EXPECT_DOUBLE_EQ(half.sim_seconds, 2 * off.sim_seconds);
 }
+
+// the label progress.png puts on its y axis: the fitness is a distance, in metres, over eval_time
+TEST(StepCheck, TheGaitProblemNamesItsFitnessAndUnit) {
+  Scenario s;
+  s.locomotion.eval_time = 12.5;
+  const WorldState group = optim::load_gait_group(kData + "groups/chain4.json", s);
+  EXPECT_EQ(optim::gait_problem(s, group, Encoding::harmonic).fitness_label,
+            "fitness: distance covered in 12.5 s (m)");
+}

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "io/gnuplot_ranges.hpp"
 #include "modloco/optim/algorithms.hpp"
 #include "modloco/rng.hpp"
 #include "optim/surrogates.hpp"
@@ -495,4 +496,25 @@ TEST(OptimBudget, ParsesSecondsMinutesHoursDays) {
   }
   EXPECT_EQ(format_duration(37), "37 s");
   EXPECT_EQ(format_duration(7500), "2 h 05 min");
+}
+
+// progress.png's y axis says what the fitness is and in which unit (it said only "fitness"); the gait problem
+// names its distance and the evaluation time
+TEST(OptimDriver, ProgressFigureNamesTheFitnessUnit) {
+  Problem p = sphere(3);
+  p.fitness_label = "distance covered in 20 s (m)";
+  const fs::path dir = fresh_dir("progress_label");
+  SerialEvaluator ev(p);
+  run_optimisation(p, ev, make_settings("random", 5 * p.sim_seconds), dir, false);
+  const std::string gp = slurp(dir / "progress.gp");
+  EXPECT_NE(gp.find("set ylabel 'distance covered in 20 s (m)'\n"), std::string::npos);
+  // the best so far ends at the largest value and the last time: both inside the frame, not on its border
+  if (plot_test::have_gnuplot()) {
+    const auto panels = plot_test::panel_ranges(dir, plot_test::png_body(gp));
+    ASSERT_EQ(panels.size(), 1u);
+    EXPECT_LT(panels[0].y_min, panels[0].data_y_min);
+    EXPECT_GT(panels[0].y_max, panels[0].data_y_max);
+    EXPECT_GT(panels[0].x_max, panels[0].data_x_max);
+  }
+  fs::remove_all(dir);
 }

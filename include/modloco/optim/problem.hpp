@@ -29,6 +29,9 @@ struct Evaluation {
 /// bit for bit, in any process and in any order; that is what makes runs independent of --jobs and resumable.
 struct Problem {
   std::string name;  ///< identifies the problem; a resumed run must have the same name
+  /// what the fitness measures, with its unit, for the y axis of progress.png, e.g. "distance in 20 s (m)";
+  /// empty: "fitness"
+  std::string fitness_label;
   std::vector<double> lower,
       upper;  ///< box bounds per gene, lower <= upper, finite; the dimension is their size
   /// optional partition of the genes into blocks (one per module): each gene index in exactly one block.
