@@ -219,14 +219,25 @@ std::vector<std::string> write_sweep_plots(const SweepDesign& d, std::vector<con
     }
     if (curves_with_points.empty()) continue;
     write_file_atomic(dir / (name + ".dat"), dat.str());
+    // One key for the three panels, in a column right of the last one, titled with the curves' parameter: a key
+    // below each panel put its title over the x label. Fixed margins keep the three panels the same size, and the
+    // right margin is as wide as the key's longest line (about 7 px a character at Sans 10, plus the sample).
+    const bool keyed = ca < d.axes.size();
+    std::size_t key_chars = keyed ? d.axes[ca].key.size() : 0;
+    for (std::size_t cv : curves_with_points)
+      if (keyed) key_chars = std::max(key_chars, d.axes[ca].values[cv].size() + 6);
+    const double key_right =
+        keyed ? std::round(1000 * std::clamp(1 - (7.0 * static_cast<double>(key_chars) + 30) / 1500, 0.6, 0.93)) / 1000
+              : 0.98;
     std::ostringstream gp;
-    gp << "set multiplot layout 1,3 title " << quoted(title + "  (mean and standard error over runs)") << "\n"
+    gp << "set multiplot layout 1,3 margins 0.045," << num(key_right) << ",0.1,0.9 spacing 0.055,0 title "
+       << quoted(title + "  (mean and standard error over runs)") << "\n"
        << "set xlabel " << quoted(d.plot.x)
-       << "\nset key below horizontal height 1"
-       // one key title naming the curves' parameter, each entry only its value: one row under each panel
-       << (ca < d.axes.size() ? " title " + quoted(d.axes[ca].key) : std::string())
-       << "\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+       << "\nunset key\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
     for (std::size_t m = 0; m < labels.size(); ++m) {
+      if (keyed && m + 1 == labels.size())
+        gp << "set key at screen " << num(key_right + 0.01) << ", graph 1 left top vertical Left reverse title "
+           << quoted(d.axes[ca].key) << "\n";
       gp << "set ylabel " << quoted(labels[m]) << "\nplot ";
       for (std::size_t i = 0; i < curves_with_points.size(); ++i) {
         const std::size_t cv = curves_with_points[i];

@@ -130,6 +130,23 @@ TEST(SweepCli, RunsTheTinyPresetWithAllItsFiles) {
   EXPECT_EQ(slurp(d / "runs.jsonl"), before);
 }
 
+// a key below each panel put its title (the curves' parameter) over the x label: now one key, titled, in a
+// column right of the last panel, drawn once per terminal (PNG, then SVG)
+TEST(SweepCli, FiguresHaveOneTitledKeyBesideThePanels) {
+  const std::string gp = slurp(reference() / "fig_d_max_cm_0.24.gp");
+  EXPECT_EQ(gp.find("set key below"), std::string::npos) << gp;
+  std::size_t keys = 0;
+  for (std::size_t at = 0; (at = gp.find("set key at screen", at)) != std::string::npos; ++at) {
+    ++keys;
+    const std::string line = gp.substr(at, gp.find('\n', at) - at);
+    EXPECT_NE(line.find("vertical"), std::string::npos) << line;
+    EXPECT_NE(line.find("title 'dock.l_max_cm'"), std::string::npos) << line;
+  }
+  EXPECT_EQ(keys, 2u);
+  // the panels before the last have none
+  EXPECT_LT(gp.find("unset key"), gp.find("plot "));
+}
+
 TEST(SweepCli, ResumeAfterACutLineRedoesExactlyTheMissingRuns) {
   const fs::path& ref = reference();
   const fs::path d = scratch("resume");
