@@ -163,7 +163,8 @@ function openPage(file, hash, shot) {
     return m ? m[1] : undefined;
   };
   const errorText = (dom.match(/<div id="error"[^>]*>([^<]*)</) || ['', ''])[1];
-  return { tag, attr, errorText, stderr: browser.stderr || '' };
+  const text = (id) => (dom.match(new RegExp('<div id="' + id + '"[^>]*>([^<]*)<')) || ['', ''])[1];
+  return { tag, attr, errorText, text, stderr: browser.stderr || '' };
 }
 
 function checkPage(name, p, want) {
@@ -176,6 +177,16 @@ function checkPage(name, p, want) {
   check(p.attr('docks') === String(want.docks), name + ': docking events ' + p.attr('docks') + ' = ' + want.docks);
   check(Number(p.attr('rendered')) >= 2 && Number(p.attr('time')) > Number(want.from || 0),
     name + ': it played (' + p.attr('rendered') + ' renders, t = ' + p.attr('time') + ' s)');
+  // the clock in plain seconds, on the page's one timeline (not the segment's own clock); the last render's
+  // clock is on the status element, the HUD may have been drawn a frame later
+  const clock = p.attr('clock') || '';
+  const m = clock.match(/^t = (\d+\.\d\d) s$/);
+  check(m !== null && Math.abs(Number(m[1]) - Number(p.attr('time'))) < 0.006,
+    name + ': the clock reads the timeline in seconds ("' + clock + '", timeline at ' + p.attr('time') + ' s)');
+  check(p.attr('shadows') === 'on', name + ': shadows on');
+  if (want.trail) check(Number(p.attr('trail')) >= 1 && /centre: \d+\.\d{3} m from where it was at t = \d+\.\d\d s \(path \d+\.\d{3} m\)/
+    .test(p.text('distance')), name + ': a trail of ' + p.attr('trail') + ' points and the distance "' +
+    p.text('distance') + '"');
 }
 
 const shot = join(work, 'shot.png');
@@ -213,7 +224,7 @@ check(expected3.modules === 6 && expected3.frames === summary.trajectory.segment
   summary.trajectory.segments[1].frames, 'the demo file holds both segments (' + expected3.frames + ' frames)');
 const demoShot = join(work, 'demo.png');
 const three = openPage(join(demoDir, 'replay.html'), '#t=3.5', demoShot);
-checkPage('demo', three, { ...expected3, from: 3.5 });
+checkPage('demo', three, { ...expected3, from: 3.5, trail: true });
 check(three.attr('segments') === '2' && three.attr('segment') === '1',
   'demo: it played on into the learned gait (' + three.attr('segment') + ' of ' + three.attr('segments') + ')');
 

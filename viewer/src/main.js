@@ -1,6 +1,9 @@
 // The modloco replay: decodes the trajectory embedded in the page and plays it with three.js.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { Line2 } from 'three/examples/jsm/lines/Line2.js';
+import { LineGeometry } from 'three/examples/jsm/lines/LineGeometry.js';
+import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
 import { decodeTrajectory } from './format.js';
 
 const SPEEDS = [0.1, 0.25, 0.5, 1, 2, 4, 8, 16, 32];
@@ -10,6 +13,9 @@ const SINGLE = 0xb9bec7;
 const WHEEL = 0x3a3d42;
 const FLASH_WALL_SECONDS = 1.2;  // a docking flash lasts this long on screen at any speed above 0.25x
 const FLASH_POOL = 24;
+const TRAIL = 0xd9480f;
+const TRAIL_LIFT = 0.002;  // m above the ground, so the ground never hides the trail
+const DEAD_ZONE = 0.3;     // the camera lets the group move this fraction of its framing radius before it follows
 
 const $ = (id) => document.getElementById(id);
 const status = $('status');
@@ -22,10 +28,83 @@ function readEmbedded() {
   return bytes;
 }
 
+// plain seconds: a clock that reads 4:05.40 s mixes two notations
 function fmtTime(t) {
-  const m = Math.floor(t / 60);
-  const s = t - 60 * m;
-  return (m > 0 ? m + ':' + (s < 10 ? '0' : '') + s.toFixed(2) : s.toFixed(2)) + ' s';
+  return t.toFixed(2) + ' s';
+}
+
+// the ground's grid, drawn by the GPU at any distance: lines every centimetre, 10 cm and metre, each about a
+// pixel wide on screen and faded out where they would crowd closer than a few pixels (fwidth: how far the
+// ground coordinate moves from one pixel to the next)
+function gridMaterial() {
+  return new THREE.ShaderMaterial({
+    transparent: true,
+    depthWrite: false,
+    polygonOffset: true,
+    polygonOffsetFactor: -1,
+    polygonOffsetUnits: -1,
+    vertexShader: `
+      varying vec2 vGround;
+      void main() {
+        vec4 w = modelMatrix * vec4(position, 1.0);
+        vGround = w.xy;
+        gl_Position = projectionMatrix * viewMatrix * w;
+      }`,
+    fragmentShader: `
+      varying vec2 vGround;
+      float lines(float spacing, float width) {
+        vec2 c = vGround / spacing;
+        vec2 d = fwidth(c);
+        vec2 g = abs(fract(c - 0.5) - 0.5) / max(d, vec2(1e-6));
+        float line = 1.0 - clamp(min(g.x, g.y) / width, 0.0, 1.0);
+        return line * (1.0 - smoothstep(0.08, 0.25, max(d.x, d.y)));
+      }
+      void main() {
+        float a = max(max(0.35 * lines(0.01, 0.8), 0.7 * lines(0.1, 1.0)), 0.95 * lines(1.0, 1.6));
+        gl_FragColor = vec4(0.36, 0.41, 0.48, a);
+      }`,
+  });
+}
+
+// per frame, the centre of the modules the camera follows (their long and short parts, weighted by volume as
+// for a uniform density; wheels left out), the frame the followed set last changed, and the path's length
+// since then: the trail and the distance readout
+function prepareTrail(seg) {
+  const F = seg.frames;
+  const V = seg.valuesPerFrame;
+  const wl = seg.shape.long_length;
+  const ws = seg.shape.short_length;
+  const centres = new Float32Array(3 * F);
+  const path = new Float64Array(F);
+  seg.trailStart = new Int32Array(F);
+  let gi = 0;
+  let followed = null;
+  let start = 0;
+  for (let f = 0; f < F; ++f) {
+    while (gi + 1 < seg.groupState.length && seg.groupState[gi + 1].frame <= f) ++gi;
+    const gs = seg.groupState[gi];
+    const key = gs.members.join(',');
+    if (key !== followed) {
+      followed = key;
+      start = f;
+    }
+    let x = 0;
+    let y = 0;
+    let z = 0;
+    for (const m of gs.members) {
+      const o = f * V + seg.firstBody[m] * 7;
+      x += wl * seg.poses[o] + ws * seg.poses[o + 7];
+      y += wl * seg.poses[o + 1] + ws * seg.poses[o + 8];
+      z += wl * seg.poses[o + 2] + ws * seg.poses[o + 9];
+    }
+    const w = gs.members.length * (wl + ws) || 1;
+    centres.set([x / w, y / w, z / w], 3 * f);
+    seg.trailStart[f] = start;
+    path[f] = start === f ? 0
+      : path[f - 1] + Math.hypot(centres[3 * f] - centres[3 * f - 3], centres[3 * f + 1] - centres[3 * f - 2]);
+  }
+  seg.centres = centres;
+  seg.path = path;
 }
 
 // binary search: the last index i with a[i] <= x (0 when x is before the start)
@@ -82,6 +161,7 @@ function start() {
     totalEvents += s.events.filter((e) => e.type === 'dock').length;
     s.modules.forEach((m) => ids.add(m.id));
     prepareGroups(s);
+    prepareTrail(s);
   }
   const total = offset;
   document.title = 'modloco replay: ' + segs.map((s) => s.name).join(' + ');
@@ -90,6 +170,8 @@ function start() {
   const canvas = $('scene');
   const renderer = new THREE.WebGLRenderer({ canvas, antialias: true });
   renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+  renderer.shadowMap.enabled = true;
+  renderer.shadowMap.type = THREE.PCFSoftShadowMap;
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0xeef1f5);
   const camera = new THREE.PerspectiveCamera(45, 1, 0.005, 100);
@@ -97,21 +179,38 @@ function start() {
   const controls = new OrbitControls(camera, canvas);
   controls.enableDamping = true;
   scene.add(new THREE.HemisphereLight(0xffffff, 0x8d8d8d, 2.2));
+  // the sun casts the shadows; it and its shadow box move with the followed group (see aimSun)
   const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-  sun.position.set(0.6, -0.8, 1.5);
-  scene.add(sun);
+  const SUN_DIR = new THREE.Vector3(0.6, -0.8, 1.5).normalize();
+  sun.castShadow = true;
+  sun.shadow.mapSize.set(2048, 2048);
+  sun.shadow.bias = -0.0005;
+  sun.shadow.normalBias = 0.002;
+  scene.add(sun, sun.target);
+  function aimSun(at, radius) {
+    const r = Math.max(radius, 0.05) * 1.5;
+    sun.target.position.copy(at);
+    sun.position.copy(at).addScaledVector(SUN_DIR, 4 * r);
+    const cam = sun.shadow.camera;
+    cam.left = -r;
+    cam.right = r;
+    cam.top = r;
+    cam.bottom = -r;
+    cam.near = 0.5 * r;
+    cam.far = 8 * r;
+    cam.updateProjectionMatrix();
+  }
+  const grid = gridMaterial();
 
   // ground, arena wall: per segment, shown with it
   const arenaGroups = segs.map((s) => {
     const g = new THREE.Group();
     const r = s.arena_radius;
     const extent = r > 0 ? r : 2;
-    const floor = new THREE.Mesh(new THREE.CircleGeometry(extent * 1.6, 96), new THREE.MeshLambertMaterial({ color: 0xdfe3e8 }));
-    g.add(floor);
-    const grid = new THREE.GridHelper(extent * 3, Math.round(extent * 3 / 0.1), 0xb5bcc6, 0xccd2da);
-    grid.rotation.x = Math.PI / 2;
-    grid.position.z = 0.0002;
-    g.add(grid);
+    const floorGeom = new THREE.CircleGeometry(extent * 1.6, 96);
+    const floor = new THREE.Mesh(floorGeom, new THREE.MeshLambertMaterial({ color: 0xe3e7ec }));
+    floor.receiveShadow = true;
+    g.add(floor, new THREE.Mesh(floorGeom, grid));
     if (r > 0) {
       const t = 0.02;
       const wallGeom = new THREE.CylinderGeometry(r + t / 2, r + t / 2, Math.max(s.wall_height, 0.005), 128, 1, true);
@@ -140,14 +239,16 @@ function start() {
     const perModule = s.modules.map(() => {
       const longM = new THREE.Mesh(longG, new THREE.MeshLambertMaterial({ color: SINGLE }));
       const shortM = new THREE.Mesh(shortG, new THREE.MeshLambertMaterial({ color: SINGLE }));
+      longM.castShadow = true;
+      shortM.castShadow = true;
       g.add(longM, shortM);
-      const list = [longM, shortM];
-      return list;
+      return [longM, shortM];
     });
     s.modules.forEach((m, i) => {
       if (!m.legs) return;
       for (let w = 0; w < 2; ++w) {
         const wm = new THREE.Mesh(wheelG, wheelMat);
+        wm.castShadow = true;
         g.add(wm);
         perModule[i].push(wm);
       }
@@ -169,6 +270,39 @@ function start() {
     flashes.push(m);
   }
 
+  // the followed group's path: a line of fixed width on screen, rebuilt when the followed set changes
+  const trailMat = new LineMaterial({ color: TRAIL, linewidth: 3, worldUnits: false, transparent: true, opacity: 0.9 });
+  const trailStartMark = new THREE.Mesh(new THREE.CircleGeometry(1, 24), new THREE.MeshBasicMaterial({ color: TRAIL }));
+  trailStartMark.visible = false;
+  scene.add(trailStartMark);
+  let trail = null;
+  let trailKey = '';
+  function showTrail(si, s, f, radius) {
+    const start = s.trailStart[f];
+    const key = si + ':' + start;
+    if (key !== trailKey) {
+      if (trail) { scene.remove(trail); trail.geometry.dispose(); }
+      trailKey = key;
+      // the followed set holds until the next group change (or the end of the segment)
+      let end = start;
+      while (end + 1 < s.frames && s.trailStart[end + 1] === start) ++end;
+      const pts = [];
+      for (let k = start; k <= end; ++k) pts.push(s.centres[3 * k], s.centres[3 * k + 1], TRAIL_LIFT);
+      if (pts.length < 6) pts.push(pts[0], pts[1], pts[2]);
+      const geom = new LineGeometry();
+      geom.setPositions(pts);
+      trail = new Line2(geom, trailMat);
+      trail.frustumCulled = false;
+      scene.add(trail);
+    }
+    trail.geometry.instanceCount = f - start;
+    trail.visible = f > start;
+    trailStartMark.position.set(s.centres[3 * start], s.centres[3 * start + 1], TRAIL_LIFT);
+    trailStartMark.scale.setScalar(Math.max(0.004, 0.03 * radius));
+    trailStartMark.visible = true;
+    return f - start;
+  }
+
   // controls
   const playBtn = $('play');
   const speedSel = $('speed');
@@ -188,6 +322,7 @@ function start() {
   speedSel.value = String(speed);
   let now = Math.min(Math.max(Number(params.get('t')) || 0, 0), total);
   let playing = !params.has('paused');
+  const capture = params.has('capture');
   if (params.has('nofollow')) follow.checked = false;
   const setPlaying = (p) => {
     playing = p;
@@ -250,16 +385,49 @@ function start() {
     const w = canvas.clientWidth;
     const h = canvas.clientHeight;
     renderer.setSize(w, h, false);
+    trailMat.resolution.set(w, h);
     camera.aspect = w / Math.max(1, h);
     camera.updateProjectionMatrix();
   }
   window.addEventListener('resize', resize);
   resize();
 
-  const first = segs[0];
-  const view = first.arena_radius > 0 ? first.arena_radius : 0.5;
-  camera.position.set(0, -1.7 * view, 1.35 * view);
-  controls.target.set(0, 0, 0);
+  // how each segment is framed when it comes on: an arena about the size of its group (the assembly) is shown
+  // whole, as before; a group in an arena much larger than itself (the learned gait, 20 m of wall) is framed
+  // tightly and seen from the side its path crosses, left to right
+  for (const s of segs) {
+    const c = s.centres;
+    const gs = s.groupState[0];
+    let r = 0;
+    for (const m of gs.members) {
+      for (let b = 0; b < 2; ++b) {
+        const o = s.firstBody[m] * 7 + 7 * b;
+        r = Math.max(r, Math.hypot(s.poses[o] - c[0], s.poses[o + 1] - c[1]));
+      }
+    }
+    r += s.shape.long_length / 2;
+    s.tight = !(s.arena_radius > 0) || s.arena_radius > 4 * r;
+    s.frameRadius = s.tight ? Math.max(r, 0.05) : s.arena_radius;
+    const L = 3 * (s.frames - 1);
+    const dx = c[L] - c[0];
+    const dy = c[L + 1] - c[1];
+    const d = Math.hypot(dx, dy);
+    // looking along z × (direction of travel) puts the travel towards the screen's right
+    s.look = s.tight && d > 0.01 ? new THREE.Vector3(-dy / d, dx / d, 0) : new THREE.Vector3(0, 1, 0);
+  }
+  function frameSegment(s, f) {
+    const r = s.frameRadius;
+    // an arena from the south, 38 degrees up, as before; a group from its side, 35 degrees up, closer
+    const [dist, elevation] = s.tight ? [3.0 * r, 0.62] : [2.17 * r, 0.67];
+    if (s.tight) controls.target.set(s.centres[3 * f], s.centres[3 * f + 1], 0);
+    else controls.target.set(0, 0, 0);
+    camera.position.copy(controls.target)
+      .addScaledVector(s.look, -dist * Math.cos(elevation))
+      .add(new THREE.Vector3(0, 0, dist * Math.sin(elevation)));
+    camera.near = Math.max(0.002, dist / 200);
+    camera.far = Math.max(100, dist * 50);
+    camera.updateProjectionMatrix();
+  }
 
   const pa = new THREE.Vector3();
   const pb = new THREE.Vector3();
@@ -271,6 +439,8 @@ function start() {
   let rendered = 0;
   let frameIndex = 0;
   let snap = true;  // the first view goes straight to the group
+  let trailPoints = 0;
+  const distanceText = $('distance');
   let busyMs = 0;
 
   function locate(g) {
@@ -282,12 +452,14 @@ function start() {
   function update(wallDt) {
     const si = locate(now);
     const s = segs[si];
+    const local = s.t0 + (now - s.offset);
+    const f = lastAtOrBefore(s.times, local);
     if (si !== shownSeg) {
       segs.forEach((_, k) => { arenaGroups[k].visible = k === si; bodyMeshes[k].group.visible = k === si; });
       shownSeg = si;
+      frameSegment(s, f);
+      snap = true;
     }
-    const local = s.t0 + (now - s.offset);
-    const f = lastAtOrBefore(s.times, local);
     const f2 = Math.min(f + 1, s.frames - 1);
     const span = s.times[f2] - s.times[f];
     const a = span > 0 ? Math.min(1, Math.max(0, (local - s.times[f]) / span)) : 0;
@@ -341,24 +513,37 @@ function start() {
         }
       }
     }
-    // follow the largest group: move target and camera together, smoothly
+    // follow the largest group: move target and camera together, smoothly. A tightly framed group may move
+    // DEAD_ZONE of its radius off the centre first, so that its motion over the grid shows on screen.
+    const c = s.centres;
+    centre.set(c[3 * f] + a * (c[3 * f2] - c[3 * f]), c[3 * f + 1] + a * (c[3 * f2 + 1] - c[3 * f + 1]), 0);
     if (follow.checked && gs.members.length > 0) {
-      centre.set(0, 0, 0);
-      for (const m of gs.members) {
-        const o = f * V + s.firstBody[m] * 7;
-        centre.x += P[o];
-        centre.y += P[o + 1];
-      }
-      centre.multiplyScalar(1 / gs.members.length);
       const k = snap ? 1 : 1 - Math.exp(-4 * wallDt);
-      snap = false;
       lastCentre.copy(controls.target);
-      controls.target.lerp(centre, k);
+      if (s.tight && !snap) {
+        const off = pa.subVectors(centre, controls.target);
+        const dz = DEAD_ZONE * s.frameRadius;
+        const len = off.length();
+        if (len > dz) controls.target.addScaledVector(off, k * (1 - dz / len));
+      } else {
+        controls.target.lerp(centre, k);
+      }
+      snap = false;
       camera.position.add(pb.subVectors(controls.target, lastCentre));
     }
-    $('clock').textContent = 't = ' + fmtTime(local);
-    $('segment').textContent = segs.length > 1 ? s.name + ' (' + (si + 1) + '/' + segs.length + ')' : s.name;
+    aimSun(controls.target, s.frameRadius);
+    trailPoints = showTrail(si, s, f, s.frameRadius);
+    // one time axis for all segments: the clock is the page's timeline, which starts at the first segment's start
+    $('clock').textContent = 't = ' + fmtTime(segs[0].t0 + now);
+    $('segment').textContent = segs.length > 1
+      ? s.name + ' (' + (si + 1) + '/' + segs.length + ', from t = ' + fmtTime(segs[0].t0 + s.offset) + ')' : s.name;
     $('groups').textContent = gs.groups + ' groups, largest ' + gs.largest + ' \u00b7 frame ' + (f + 1) + '/' + s.frames;
+    const t0 = s.trailStart[f];
+    const moved = Math.hypot(c[3 * f] - c[3 * t0], c[3 * f + 1] - c[3 * t0 + 1]);
+    distanceText.textContent = (gs.largest >= 2 ? 'group' : 'swarm') + ' centre: ' + moved.toFixed(3) +
+      ' m from where it was at t = ' + fmtTime(segs[0].t0 + s.offset + s.times[t0] - s.t0) + ' (path ' +
+      s.path[f].toFixed(3) + ' m)';
+    status.dataset.distance = moved.toFixed(4);
     drawTimeline(si, local);
     if (document.activeElement !== scrub) scrub.value = String(now);
   }
@@ -382,6 +567,8 @@ function start() {
     status.dataset.segment = String(shownSeg);
     status.dataset.time = now.toFixed(3);
     status.dataset.rendered = String(rendered);
+    status.dataset.trail = String(trailPoints);
+    status.dataset.clock = $('clock').textContent;
     requestAnimationFrame(tick);
   }
 
@@ -392,10 +579,28 @@ function start() {
   status.dataset.duration = total.toFixed(3);
   status.textContent = totalFrames + ' frames \u00b7 ' + ids.size + ' modules \u00b7 ' + totalEvents + ' docks \u00b7 ' +
     fmtTime(total) + ' simulated';
+  status.dataset.shadows = renderer.shadowMap.enabled ? 'on' : 'off';
   update(0);
   status.dataset.loadMs = (performance.now() - began).toFixed(0);
+  if (capture) {
+    // `modloco view --video` (docs/viewer.md) drives the page: one call per video frame, no animation loop.
+    // dt is the wall time between two frames of the video, for the camera's smoothing.
+    $('bar').style.display = 'none';
+    resize();
+    window.modlocoCapture = {
+      duration: total,
+      show(t, dt) {
+        now = Math.min(Math.max(t, 0), total);
+        update(dt);
+        controls.update();
+        renderer.render(scene, camera);
+        return Number(status.dataset.errors);
+      },
+    };
+  } else {
+    requestAnimationFrame(tick);
+  }
   status.dataset.state = 'ready';
-  requestAnimationFrame(tick);
 }
 
 try {
