@@ -398,11 +398,16 @@ function start() {
   for (const s of segs) {
     const c = s.centres;
     const gs = s.groupState[0];
+    // the group's reach from its centre over the whole segment (a gait may rear up or stretch out), from about
+    // a hundred frames
     let r = 0;
-    for (const m of gs.members) {
-      for (let b = 0; b < 2; ++b) {
-        const o = s.firstBody[m] * 7 + 7 * b;
-        r = Math.max(r, Math.hypot(s.poses[o] - c[0], s.poses[o + 1] - c[1]));
+    const every = Math.max(1, Math.floor(s.frames / 100));
+    for (let f = 0; f < s.frames; f += every) {
+      for (const m of gs.members) {
+        for (let b = 0; b < 2; ++b) {
+          const o = f * s.valuesPerFrame + s.firstBody[m] * 7 + 7 * b;
+          r = Math.max(r, Math.hypot(s.poses[o] - c[3 * f], s.poses[o + 1] - c[3 * f + 1], s.poses[o + 2]));
+        }
       }
     }
     r += s.shape.long_length / 2;
