@@ -16,5 +16,5 @@ if(MODLOCO_VIEWER)
   add_test(NAME viewer.browser
     COMMAND ${MODLOCO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer/browser_test.mjs --cli $<TARGET_FILE:modloco_cli>
             --chromium "$<$<BOOL:${MODLOCO_CHROMIUM}>:${MODLOCO_CHROMIUM}>" --work ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
-  set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  set_tests_properties(viewer.browser PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()

@@ -1,4 +1,6 @@
-// modloco view RUN_DIR: writes RUN_DIR/replay.html, a self-contained 3-D replay of RUN_DIR/trajectory.mlt.
+// modloco view RUN_DIR: writes RUN_DIR/replay.html, a self-contained 3-D replay of RUN_DIR/trajectory.mlt, and
+// with --video a video of it.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -7,6 +9,7 @@
 #include "modloco/files.hpp"
 #include "modloco/trajectory.hpp"
 #include "replay.hpp"
+#include "video.hpp"
 
 #if MODLOCO_HAVE_VIEWER
 namespace modloco::cli {
@@ -46,7 +49,71 @@ struct ViewOptions {
   std::string run_dir;
   std::string trajectory;
   std::string out;
+  std::string video;
+  double fps = 30;
+  double speed = 4;
+  std::string size = "1280x720";
+  double from = 0;
+  double to = -1;  // the end
 };
+
+// the video's settings checked against the replay's length (s); "" or what is wrong, naming the option
+std::string video_settings(const ViewOptions& o, double duration, VideoSettings* v) {
+  v->out = o.video;
+  v->fps = o.fps;
+  v->speed = o.speed;
+  if (video_format(v->out).empty()) return "--video: " + o.video + ": give a file ending in .mp4, .webm or .gif";
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(o.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 64 || h < 64 ||
+      w > 3840 || h > 2160 || w % 2 || h % 2)
+    return "--video-size: '" + o.size + "': give WIDTHxHEIGHT, even numbers from 64x64 to 3840x2160";
+  v->width = w;
+  v->height = h;
+  v->from = o.from;
+  v->to = o.to < 0 ? duration : o.to;
+  char what[160];
+  if (v->from >= duration && duration > 0) {
+    std::snprintf(what, sizeof what, "--video-from: %g s is not before the replay's end, %g s", v->from, duration);
+    return what;
+  }
+  if (v->to > duration + 1e-9 || v->to < v->from) {
+    std::snprintf(what, sizeof what, "--video-to: %g s is outside [--video-from, end of the replay] = [%g, %g] s",
+                  v->to, v->from, duration);
+    return what;
+  }
+  if (video_frames(*v) > 1000000) return "--video-fps, --video-speed: over a million frames; raise the speed";
+  return "";
+}
+
+// what the page's timeline spans (s): its segments played back to back, each from its first frame to its last
+double replay_duration(const Trajectory& t) {
+  double d = 0;
+  for (const auto& s : t.segments)
+    if (s.frames() > 0) d += s.times.back() - s.times.front();
+  return d;
+}
+
+int write_video(const std::string& page, const VideoSettings& v, const VideoTools& tools) {
+  const long frames = video_frames(v);
+  std::fprintf(stderr, "modloco: rendering %ld frames in headless Chromium for %s\n", frames, v.out.string().c_str());
+  auto last = std::chrono::steady_clock::now();
+  try {
+    export_video(page, v, tools, [&last](long done, long total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::seconds(10) && done < total) return;
+      last = now;
+      std::fprintf(stderr, "modloco: video frame %ld of %ld\n", done, total);
+    });
+  } catch (const std::exception& e) {
+    std::cerr << "modloco: --video " << v.out.string() << ": " << e.what() << "\n";
+    return kExitFailed;
+  }
+  std::printf("wrote %s: %ld frames at %g fps (%.1f s of video, %g s of replay at %gx), %.1f MB\n",
+              v.out.string().c_str(), frames, v.fps, static_cast<double>(frames) / v.fps, v.to - v.from, v.speed,
+              static_cast<double>(std::filesystem::file_size(v.out)) / 1e6);
+  return kExitOk;
+}
 
 int run(const ViewOptions& o) {
   const std::filesystem::path dir(o.run_dir);
@@ -76,6 +143,20 @@ int run(const ViewOptions& o) {
     std::cerr << "modloco: " << in.string() << ": " << e.what() << "\n";
     return kExitBadInput;
   }
+  VideoSettings video;
+  VideoTools tools;
+  if (!o.video.empty()) {
+    if (const std::string bad = video_settings(o, replay_duration(t), &video); !bad.empty()) {
+      std::cerr << "modloco: " << bad << "\n";
+      return kExitBadInput;
+    }
+    tools = find_video_tools();
+    if (!tools.missing.empty()) {
+      std::cerr << "modloco: --video needs chromium and ffmpeg; not found on PATH: " << tools.missing
+                << " (Debian: apt-get install chromium ffmpeg, or ./setup --video)\n";
+      return kExitFailed;
+    }
+  }
   write_file_atomic(out, page);
   std::size_t frames = 0, events = 0;
   for (const auto& s : t.segments) {
@@ -84,7 +165,7 @@ int run(const ViewOptions& o) {
   }
   std::printf("wrote %s: %zu segment(s), %zu frames, %zu docking events, %.1f MB\n", out.string().c_str(),
               t.segments.size(), frames, events, static_cast<double>(page.size()) / 1e6);
-  return kExitOk;
+  return o.video.empty() ? kExitOk : write_video(page, video, tools);
 }
 
 }  // namespace
@@ -118,6 +199,15 @@ void add_view_command(CLI::App& app, Action& action) {
   cmd->add_option("--trajectory", o->trajectory,
                   "read this trajectory file instead of RUN_DIR/trajectory.mlt");
   cmd->add_option("--out", o->out, "write the page here instead of RUN_DIR/replay.html");
+  cmd->add_option("--video", o->video,
+                  "also write a video of the replay: FILE.mp4 (H.264), .webm (VP9) or .gif; needs chromium and ffmpeg");
+  cmd->add_option("--video-fps", o->fps, "video frames per second")->check(CLI::Range(1.0, 120.0));
+  cmd->add_option("--video-speed", o->speed, "simulated seconds per second of video (the page's speed)")
+      ->check(CLI::Range(0.01, 10000.0));
+  cmd->add_option("--video-size", o->size, "frame size in pixels, WIDTHxHEIGHT");
+  cmd->add_option("--video-from", o->from, "start at this time of the replay's clock (s)")
+      ->check(CLI::Range(0.0, 1e9));
+  cmd->add_option("--video-to", o->to, "stop at this time (s); default: the end")->check(CLI::Range(0.0, 1e9));
   cmd->callback([&action, o] { action = [o] { return run(*o); }; });
 }
 

@@ -177,16 +177,18 @@ function checkPage(name, p, want) {
   check(p.attr('docks') === String(want.docks), name + ': docking events ' + p.attr('docks') + ' = ' + want.docks);
   check(Number(p.attr('rendered')) >= 2 && Number(p.attr('time')) > Number(want.from || 0),
     name + ': it played (' + p.attr('rendered') + ' renders, t = ' + p.attr('time') + ' s)');
-  // the clock in plain seconds, on the page's one timeline (not the segment's own clock); the last render's
-  // clock is on the status element, the HUD may have been drawn a frame later
+  // the clock (data-clock: its text at the last render) in plain seconds, on the page's one timeline, not the
+  // segment's own clock
   const clock = p.attr('clock') || '';
   const m = clock.match(/^t = (\d+\.\d\d) s$/);
   check(m !== null && Math.abs(Number(m[1]) - Number(p.attr('time'))) < 0.006,
     name + ': the clock reads the timeline in seconds ("' + clock + '", timeline at ' + p.attr('time') + ' s)');
   check(p.attr('shadows') === 'on', name + ': shadows on');
-  if (want.trail) check(Number(p.attr('trail')) >= 1 && /centre: \d+\.\d{3} m from where it was at t = \d+\.\d\d s \(path \d+\.\d{3} m\)/
-    .test(p.text('distance')), name + ': a trail of ' + p.attr('trail') + ' points and the distance "' +
-    p.text('distance') + '"');
+  const readout = /centre: \d+\.\d{3} m from where it was at t = \d+\.\d\d s \(path \d+\.\d{3} m\)/;
+  if (want.trail) {
+    check(Number(p.attr('trail')) >= 1 && readout.test(p.text('distance')),
+      name + ': a trail of ' + p.attr('trail') + ' points and the distance "' + p.text('distance') + '"');
+  }
 }
 
 const shot = join(work, 'shot.png');
@@ -227,6 +229,30 @@ const three = openPage(join(demoDir, 'replay.html'), '#t=3.5', demoShot);
 checkPage('demo', three, { ...expected3, from: 3.5, trail: true });
 check(three.attr('segments') === '2' && three.attr('segment') === '1',
   'demo: it played on into the learned gait (' + three.attr('segment') + ' of ' + three.attr('segments') + ')');
+
+// the video export, when ffmpeg is there: 2 s of the first run at 2x, 10 frames a second, small frames (21
+// frames: one every 0.2 s of the timeline, both ends included), then a GIF of its first second (6 frames)
+const haveFfmpeg = spawnSync('ffmpeg', ['-version']).status === 0 && spawnSync('ffprobe', ['-version']).status === 0;
+if (haveFfmpeg) {
+  const mp4 = join(work, 'replay.mp4');
+  const v = run(cli, ['view', runDir, '--out', join(work, 'for-video.html'), '--video', mp4, '--video-fps', '10',
+    '--video-speed', '2', '--video-size', '320x240'], 120000);
+  check(v.status === 0, 'view --video exits 0' + (v.status ? ': ' + v.stderr.slice(-600) : ''));
+  const probe = run('ffprobe', ['-v', 'error', '-count_frames', '-select_streams', 'v:0', '-show_entries',
+    'stream=codec_name,width,height,nb_read_frames', '-of', 'csv=p=0', mp4], 60000);
+  check(probe.stdout.trim() === 'h264,320,240,21',
+    'the video is H.264, 320x240, 21 frames (' + probe.stdout.trim() + ')');
+  const gif = join(work, 'replay.gif');
+  const g = run(cli, ['view', runDir, '--out', join(work, 'for-video.html'), '--video', gif, '--video-fps', '5',
+    '--video-speed', '1', '--video-size', '160x120', '--video-to', '1'], 120000);
+  check(g.status === 0 && readFileSync(gif).subarray(0, 6).toString('latin1') === 'GIF89a',
+    'view --video writes a GIF' + (g.status ? ': ' + g.stderr.slice(-600) : ''));
+  const gprobe = run('ffprobe', ['-v', 'error', '-count_frames', '-show_entries', 'stream=nb_read_frames', '-of',
+    'csv=p=0', gif], 60000);
+  check(gprobe.stdout.trim() === '6', 'the GIF has 6 frames (' + gprobe.stdout.trim() + ')');
+} else {
+  console.log('skipped: the video export (no ffmpeg; ./setup --video installs it)');
+}
 
 function sceneColours(file) {
   const img = readPng(file);
