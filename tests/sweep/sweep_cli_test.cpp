@@ -144,7 +144,7 @@ TEST(SweepCli, FiguresHaveOneTitledKeyBesideThePanels) {
   }
   EXPECT_EQ(keys, 2u);
   // the panels before the last have none
-  EXPECT_LT(gp.find("unset key"), gp.find("plot "));
+  EXPECT_LT(gp.find("unset key"), gp.find("\nplot "));
 }
 
 TEST(SweepCli, ResumeAfterACutLineRedoesExactlyTheMissingRuns) {
