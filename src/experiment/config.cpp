@@ -8,6 +8,7 @@
 #include "experiment/param_registry.hpp"
 #include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
+#include "modloco/names.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/types.hpp"
 
@@ -51,25 +52,29 @@ std::string toml_quoted(const std::string& v) {
   return q + "\"";
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+// the table and the last part of a dotted key: "dock.d_max" -> {"dock", "d_max"}, "d_max" -> {"", "d_max"}
+std::pair<std::string_view, std::string_view> split_key(std::string_view key) {
+  const auto dot = key.rfind('.');
+  if (dot == std::string_view::npos) return {{}, key};
+  return {key.substr(0, dot), key.substr(dot + 1)};
 }
 
+// A misspelt key is nearly always its table's key with a typo or without its unit suffix ("d_max" for
+// "d_max_cm"), or the right name in the wrong table. Scoring by the last part within the table finds those;
+// the whole key's edit distance preferred 'dock.fmax' for 'dock.d_max' (2 edits against 3).
 std::string unknown_key_message(std::string_view key) {
+  const auto [table, last] = split_key(key);
   std::string best;
-  std::size_t best_d = 4;
+  std::size_t best_score = 4;
   for (const auto& p : detail::registry().params()) {
-    const std::size_t d = edit_distance(key, p.info.key);
-    if (d < best_d) {
-      best_d = d;
+    const auto [ptable, plast] = split_key(p.info.key);
+    const std::size_t other_table = ptable == table ? 0 : 1;
+    std::size_t score = edit_distance(last, plast) + other_table;
+    if (plast == last) score = other_table;
+    else if (plast.size() > last.size() && plast.substr(0, last.size()) == last && plast[last.size()] == '_')
+      score = std::min(score, 1 + other_table);
+    if (score < best_score) {
+      best_score = score;
       best = p.info.key;
     }
   }
@@ -337,6 +342,18 @@ void detail::refuse_non_ascii_outside_strings(std::string_view text, const std::
         break;
     }
   }
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
 }
 
 void apply_toml(Scenario& s, std::string_view text, const std::string& source) {

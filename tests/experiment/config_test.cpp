@@ -83,6 +83,11 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"[world]\nstep = nan\n", "world.step", 2, "not finite"},
                       BadCase{"[world]\nstep = [1, 2]\n", "world.step", 2, "an array"},
                       BadCase{"nosection = 1\n", "nosection", 1, "unknown key"},
+                      // the last part within its table, and a unit suffix left off (was: 'dock.fmax')
+                      BadCase{"[dock]\nd_max = 2\n", "dock.d_max", 2, "did you mean 'dock.d_max_cm'"},
+                      BadCase{"d_max = 2\n", "d_max", 1, "did you mean 'dock.d_max_cm'"},
+                      BadCase{"[assembly]\nd_max_cm = 2\n", "assembly.d_max_cm", 2, "did you mean 'dock.d_max_cm'"},
+                      BadCase{"[assembly]\nmodlues = 2\n", "assembly.modlues", 2, "did you mean 'assembly.modules'"},
                       BadCase{"[dock\nl_max_cm = 1\n", "", 1, "TOML syntax"}),
     [](const ::testing::TestParamInfo<BadCase>& i) { return "case" + std::to_string(i.index); });
 
