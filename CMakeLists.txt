@@ -110,18 +110,23 @@ if(MODLOCO_VIEWER)
   set(_vsrc ${PROJECT_SOURCE_DIR}/viewer)
   set(_vout ${PROJECT_BINARY_DIR}/viewer)
   file(GLOB _viewer_sources CONFIGURE_DEPENDS ${_vsrc}/src/*)
+  # no WORKING_DIRECTORY: Makefile generators enter it before the first COMMAND could make it, so npm enters it
+  # itself through `cmake -E chdir`
   add_custom_command(OUTPUT ${_vout}/node_modules/.modloco-installed
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_vout}
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_vsrc}/package.json ${_vsrc}/package-lock.json ${_vout}
-    COMMAND ${MODLOCO_NPM} ci --no-audit --no-fund --loglevel=error
+    COMMAND ${CMAKE_COMMAND} -E chdir ${_vout} ${MODLOCO_NPM} ci --no-audit --no-fund --loglevel=error
     COMMAND ${CMAKE_COMMAND} -E touch ${_vout}/node_modules/.modloco-installed
-    WORKING_DIRECTORY ${_vout}
     DEPENDS ${_vsrc}/package.json ${_vsrc}/package-lock.json
     COMMENT "viewer: npm ci")
   add_custom_command(OUTPUT ${_vout}/viewer_assets.cpp ${_vout}/replay_template.html
     COMMAND ${MODLOCO_NODE} ${_vsrc}/build.mjs --node-modules ${_vout}/node_modules --out ${_vout}
     DEPENDS ${_vout}/node_modules/.modloco-installed ${_vsrc}/build.mjs ${_viewer_sources}
     COMMENT "viewer: bundling three.js and the replay page")
+  # one target drives both commands and the command line depends on it: with Makefile generators a custom command
+  # whose output two targets list may otherwise run twice at once
+  add_custom_target(modloco_viewer DEPENDS ${_vout}/viewer_assets.cpp ${_vout}/replay_template.html)
+  add_dependencies(modloco_cli modloco_viewer)
   target_sources(modloco_cli PRIVATE ${_vout}/viewer_assets.cpp)
   target_compile_definitions(modloco_cli PRIVATE MODLOCO_HAVE_VIEWER=1)
   message(STATUS "modloco: viewer enabled (node ${MODLOCO_NODE})")
