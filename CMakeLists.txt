@@ -92,6 +92,10 @@ add_executable(modloco_cli ${MODLOCO_APP_SOURCES})
 set_target_properties(modloco_cli PROPERTIES OUTPUT_NAME modloco)
 target_link_libraries(modloco_cli PRIVATE modloco CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(modloco_cli PRIVATE -Wall -Wextra)
+# the shipped presets are found relative to the binary (../share/modloco by default), so that an install under
+# another prefix, or a package unpacked anywhere, finds its own
+file(RELATIVE_PATH _modloco_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/modloco)
+target_compile_definitions(modloco_cli PRIVATE MODLOCO_DATA_FROM_BIN="${_modloco_data_from_bin}")
 
 # the HTML replay viewer (viewer/): three.js from npm, bundled by esbuild into one page that is compiled into
 # the binary. Packages are installed into the build tree, so build folders never share a node_modules.

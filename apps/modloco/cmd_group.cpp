@@ -48,6 +48,7 @@ std::vector<int> parse_module_list(const std::string& text, int n) {
 }
 
 int run(const GroupOptions& o) {
+  refuse_folder_as_output_file(o.out, "--out");
   const WorldState w = load_world_file(o.world);
   const Scenario s;  // module geometry: the defaults (world files carry no geometry of their own)
   std::vector<int> pick;
@@ -84,10 +85,12 @@ void add_group_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<GroupOptions>();
   auto* cmd = app.add_subcommand("group", "take an assembled group out of a world file, without its wheels");
   cmd->add_option("--world", o->world, "world file (from modloco assemble)")->required();
-  cmd->add_option("--out", o->out, "group file to write (a world file)")->required();
+  cmd->add_option("--out", o->out, "group file to write (a world file)")->required()->type_name("FILE");
   cmd->add_option("--path", o->path, "keep the first N modules of the longest chain of the largest group")
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--modules", o->modules, "take these modules instead, e.g. 0-3 or 1,4,5")->excludes("--path");
+  cmd->add_option("--modules", o->modules, "take these modules instead, e.g. 0-3 or 1,4,5")
+      ->excludes("--path")
+      ->type_name("LIST");
   cmd->callback([&action, o] { action = [o] { return run(*o); }; });
 }
 

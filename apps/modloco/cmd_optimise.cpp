@@ -76,8 +76,11 @@ int run_optimise(const OptimiseOptions& o) {
     throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
   if (!o.resume && std::filesystem::exists(checkpoint))
     throw OutputDirError(o.out + " already holds a checkpoint: resume it with --resume, or choose another folder");
-  const WorldState group = load_group(o.group, s);
-  nlohmann::json meta = {{"group", o.group},
+  if (o.jobs == 0) throw ConfigError("--jobs", 0, "0", "optim: jobs must be at least 1, got 0");  // before the folder
+  // a shipped group by name is recorded by its path, so that evaluate finds the very file
+  const std::string group_file = find_input(o.group, "--group", "groups", ".json");
+  const WorldState group = load_group(group_file, s);
+  nlohmann::json meta = {{"group", group_file},
                          {"group_modules", group.modules.size()},
                          {"encoding", to_string(e)},
                          {"config", dump_toml(s)},
@@ -85,13 +88,12 @@ int run_optimise(const OptimiseOptions& o) {
                          {"version", version()}};
   settings.meta_json = meta.dump();
   const optim::Problem problem = optim::gait_problem(s, group, e);
-  prepare_output_dir(o.out);
+  // the folder is made by run_optimisation once it has checked the algorithm and its options
   std::unique_ptr<optim::BatchEvaluator> evaluator;
   try {
     if (distributed) {
-      if (o.jobs == 0) throw std::invalid_argument("optim: jobs must be at least 1, got 0");
       evaluator = std::make_unique<optim::MpiEvaluator>(
-          problem, optim::gait_context(s, read_file(o.group), o.group, e), *mpi, o.jobs);
+          problem, optim::gait_context(s, read_file(group_file), group_file, e), *mpi, o.jobs);
       std::cerr << "modloco: optimise: evaluating on " << evaluator->concurrency() << " slots over "
                 << mpi->size() << " MPI ranks\n";
     } else {
@@ -135,10 +137,29 @@ struct EvaluateOptions {
   bool allow_artifacts = false;
 };
 
+// meta.group as optimise wrote it: as given on its command line, so relative to the folder it ran in, or, from a
+// demo, "group.json" beside the best.json. The best.json's own folder is tried first: a folder moved or opened
+// from elsewhere still finds its group.
+std::string group_of(const std::string& params, const std::string& written) {
+  namespace fs = std::filesystem;
+  const fs::path p(written);
+  std::error_code ec;
+  if (p.is_relative() && fs::exists(fs::path(params).parent_path() / p, ec))
+    return (fs::path(params).parent_path() / p).string();
+  try {
+    return find_input(written, params, "groups", ".json");
+  } catch (const ConfigError&) {
+    throw ConfigError(params, 0, "meta.group",
+                      "cannot read '" + written + "': it is neither beside " + params +
+                          " nor under the current folder, nor a shipped group; pass --group FILE");
+  }
+}
+
 int run_evaluate(const EvaluateOptions& o) {
   std::string text;
+  const std::string params = find_input(o.params, "--params", "gaits", ".json");
   try {
-    text = read_file(o.params);
+    text = read_file(params);
   } catch (const std::exception& e) {
     throw ConfigError("--params", 0, "", e.what());  // read_file names the path and the problem
   }
@@ -146,49 +167,51 @@ int run_evaluate(const EvaluateOptions& o) {
   try {
     best = nlohmann::json::parse(text);
   } catch (const std::exception& e) {
-    throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
+    throw ConfigError(params, 0, "", std::string("not a best.json: ") + e.what());
   }
-  if (!best.is_object()) throw ConfigError(o.params, 0, "", "not a best.json: expected a JSON object");
+  if (!best.is_object()) throw ConfigError(params, 0, "", "not a best.json: expected a JSON object");
   const auto meta = best.value("meta", nlohmann::json::object());
-  if (!meta.is_object()) throw ConfigError(o.params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
+  if (!meta.is_object()) throw ConfigError(params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
   // the genes' shape first: a file that is no best.json at all is named as such before anything else is read
-  if (!best.contains("genes")) throw ConfigError(o.params, 0, "genes", "missing");
+  if (!best.contains("genes")) throw ConfigError(params, 0, "genes", "missing");
   if (!best["genes"].is_array())
-    throw ConfigError(o.params, 0, "genes", std::string("expected an array of numbers, found ") + best["genes"].type_name());
+    throw ConfigError(params, 0, "genes", std::string("expected an array of numbers, found ") + best["genes"].type_name());
   std::vector<double> genes;
   for (const auto& g : best["genes"]) {
-    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
+    if (!g.is_number()) throw ConfigError(params, 0, "genes", "not all numbers");
     genes.push_back(g.get<double>());
   }
   // every gait problem's genes are normalised to [0, 1] (gait_problem); the decoder would clamp anything else
   for (std::size_t i = 0; i < genes.size(); ++i)
     if (!(genes[i] >= 0.0 && genes[i] <= 1.0))
-      throw ConfigError(o.params, 0, "genes[" + std::to_string(i) + "]",
+      throw ConfigError(params, 0, "genes[" + std::to_string(i) + "]",
                         "value " + nlohmann::json(genes[i]).dump() + " outside [0, 1]");
   // the scenario the gait was learned in, then the command line's own flags on top
   Scenario learned;
   if (meta.contains("config") && !meta["config"].is_string())
-    throw ConfigError(o.params, 0, "meta.config", "expected the scenario as TOML text");
+    throw ConfigError(params, 0, "meta.config", "expected the scenario as TOML text");
   if (meta.contains("config") && meta["config"].is_string())
-    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
+    apply_toml(learned, meta["config"].get<std::string>(), params + " (meta.config)");
   const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
     if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
   });
   for (const char* k : {"group", "encoding"})
     if (meta.contains(k) && !meta[k].is_string())
-      throw ConfigError(o.params, 0, std::string("meta.") + k, std::string("expected a string, found ") + meta[k].type_name());
-  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
-  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
+      throw ConfigError(params, 0, std::string("meta.") + k, std::string("expected a string, found ") + meta[k].type_name());
+  if (o.group.empty() && meta.value("group", std::string()).empty())
+    throw ConfigError(params, 0, "meta.group", "no group: pass --group FILE");
+  const std::string group_path = !o.group.empty() ? find_input(o.group, "--group", "groups", ".json")
+                                                  : group_of(params, meta["group"].get<std::string>());
   Encoding e = Encoding::harmonic;
   try {
     e = parse_encoding(meta.value("encoding", std::string("harmonic")));
   } catch (const std::invalid_argument& err) {
-    throw ConfigError(o.params, 0, "meta.encoding", err.what());
+    throw ConfigError(params, 0, "meta.encoding", err.what());
   }
   const WorldState group = load_group(group_path, s);
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   if (genes.size() != genome_size(w, e))
-    throw ConfigError(o.params, 0, "genes",
+    throw ConfigError(params, 0, "genes",
                       std::to_string(genes.size()) + " genes; the group needs " + std::to_string(genome_size(w, e)));
   const Evaluation ev = evaluate_genes(s, group, e, genes);
   const LocomotionParams& L = s.locomotion;
@@ -224,7 +247,9 @@ void add_optimise_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<OptimiseOptions>();
   auto* cmd = app.add_subcommand("optimise", "learn a gait for an assembled group (seed ch. 4)");
   o->flags.add_to(cmd);
-  cmd->add_option("--group", o->group, "group file (modloco group) or any world file: its largest group")->required();
+  cmd->add_option("--group", o->group,
+                  "group file (modloco group) or any world file (its largest group), or a shipped group by name")
+      ->required();
   std::string names;
   for (const auto& a : optim::algorithms()) names += (names.empty() ? "" : ", ") + a.name;
   cmd->add_option("--algo", o->algo, "algorithm: " + names)->capture_default_str();
@@ -242,8 +267,8 @@ void add_optimise_command(CLI::App& app, Action& action) {
   auto e = std::make_shared<EvaluateOptions>();
   auto* ev = app.add_subcommand("evaluate", "re-score a saved gait and print every honesty check");
   e->flags.add_to(ev);
-  ev->add_option("--params", e->params, "best.json from modloco optimise")->required();
-  ev->add_option("--group", e->group, "group file (default: the one best.json names)");
+  ev->add_option("--params", e->params, "best.json from modloco optimise, or a shipped gait by name")->required();
+  ev->add_option("--group", e->group, "group file or shipped group (default: the one best.json names)");
   ev->add_flag("--allow-artifacts", e->allow_artifacts, "score as the seed did: no honesty checks");
   ev->callback([&action, e] { action = [e] { return run_evaluate(*e); }; });
 }

@@ -60,7 +60,7 @@ int run(const SweepFlags& o) {
   const unsigned jobs = o.jobs ? o.jobs : (distributed ? 1 : cpu_count());
   if (distributed && mpi->rank() > 0) return mpi->serve(run_sweep_task, jobs);
 
-  const SweepDesign d = load_sweep(o.config);
+  const SweepDesign d = load_sweep(find_input(o.config, "--config", "sweeps", ".toml"));
   SweepStore store(o.out, d);
   for (const auto& n : store.notes()) std::cerr << "modloco: sweep: note: " << n << "\n";
 
@@ -150,7 +150,9 @@ void add_sweep_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<SweepFlags>();
   auto* cmd =
       app.add_subcommand("sweep", "a parameter sweep: every combination x repetitions (docs/sweeps.md)");
-  cmd->add_option("--config", o->config, "sweep file (TOML), e.g. data/sweeps/docking-fig2.toml")->required();
+  cmd->add_option("--config", o->config, "sweep file (TOML), or a shipped sweep by name, e.g. docking-fig2")
+      ->required()
+      ->type_name("FILE|NAME");
   cmd->add_option("--out", o->out, "output folder; rerun into it to resume")->required();
   cmd->add_option(
          "--jobs", o->jobs,

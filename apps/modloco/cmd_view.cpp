@@ -53,6 +53,7 @@ int run(const ViewOptions& o) {
   const std::filesystem::path in =
       o.trajectory.empty() ? dir / "trajectory.mlt" : std::filesystem::path(o.trajectory);
   const std::filesystem::path out = o.out.empty() ? dir / "replay.html" : std::filesystem::path(o.out);
+  refuse_folder_as_output_file(out, o.out.empty() ? "run_dir" : "--out");
   if (!viewer_available()) {
     std::cerr
         << "modloco: the viewer was not built (npm was missing when this program was configured); install "
@@ -117,7 +118,7 @@ void add_view_command(CLI::App& app, Action& action) {
       ->required();
   cmd->add_option("--trajectory", o->trajectory,
                   "read this trajectory file instead of RUN_DIR/trajectory.mlt");
-  cmd->add_option("--out", o->out, "write the page here instead of RUN_DIR/replay.html");
+  cmd->add_option("--out", o->out, "write the page here instead of RUN_DIR/replay.html")->type_name("FILE");
   cmd->callback([&action, o] { action = [o] { return run(*o); }; });
 }
 

@@ -1,6 +1,8 @@
 #pragma once
 // Each subcommand lives in its own cmd_*.cpp and registers itself here.
 #include <CLI/CLI.hpp>
+#include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -15,6 +17,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;
 inline constexpr int kExitBadInput = 2;
 
+/// the largest seed of every command: the parameter table's bound of assembly.seed and gaits.seed, below which the
+/// sweep also derives its runs' seeds, so that one seed is valid for every command
+inline constexpr std::uint64_t kMaxSeed = 9200000000000000000ULL;
+
 /// a subcommand's action runs after parsing and returns the exit code
 using Action = std::function<int()>;
 
@@ -28,6 +34,26 @@ struct ScenarioFlags {
   /// the same on top of `base` instead of the defaults
   Scenario build_from(Scenario base, const std::function<void(Scenario&)>& overrides = {}) const;
 };
+
+/// once every command is registered: a type name for each option kept as text ("--modules INT", not TEXT) and
+/// one check of every --seed, so that each command refuses the same seeds with the same message
+void finish_options(CLI::App& app);
+
+/// print a parse error as one line, "modloco: ...; see 'modloco CMD --help'", with a suggestion for a misspelt
+/// command or option; returns the exit code (kExitBadInput; kExitOk after --help and --version)
+int report_parse_error(CLI::App& app, const CLI::ParseError& e, const std::vector<std::string>& args);
+
+/// where the shipped presets are installed: <prefix>/share/modloco beside <prefix>/bin/modloco
+std::filesystem::path installed_data_dir();
+
+/// a file named on the command line: `given` when it exists, else the installed preset `kind`/NAME or
+/// `kind`/NAME`ext` (NAME also as the checkout's data/`kind`/NAME`ext`, so the README's commands run anywhere).
+/// Throws ConfigError naming `option` and listing the presets when neither exists.
+std::string find_input(const std::string& given, const std::string& option, const char* kind, const char* ext);
+
+/// refuse, before anything is read or made, a file to write that is an existing folder: throws OutputDirError
+/// (exit code 2) naming `option`
+void refuse_folder_as_output_file(const std::filesystem::path& file, const char* option);
 
 void add_config_command(CLI::App& app, Action& action);
 void add_assemble_command(CLI::App& app, Action& action);

@@ -21,11 +21,11 @@ int main(int argc, char** argv) {
   modloco::cli::add_optimise_command(app, action);
   modloco::cli::add_config_command(app, action);
   modloco::cli::add_view_command(app, action);
+  modloco::cli::finish_options(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : modloco::cli::kExitBadInput;
+    return modloco::cli::report_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
   try {
     return action ? action() : 0;
