@@ -142,6 +142,8 @@ install(TARGETS modloco modloco_cli EXPORT modlocoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/modloco DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# the shipped groups, gaits and sweep presets, which commands take by name (docs/install.md)
+install(DIRECTORY data/groups data/gaits data/sweeps DESTINATION ${CMAKE_INSTALL_DATADIR}/modloco)
 install(EXPORT modlocoTargets NAMESPACE modloco:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/modlocoConfig.cmake.in ${PROJECT_BINARY_DIR}/modlocoConfig.cmake
@@ -149,6 +151,19 @@ configure_package_config_file(cmake/modlocoConfig.cmake.in ${PROJECT_BINARY_DIR}
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/modlocoConfig.cmake ${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
+
+# a Debian package of the install (`cpack -G DEB` in the build folder; docs/install.md): its dependencies are the
+# shared libraries the binary links, found by dpkg-shlibdeps (dpkg-dev)
+set(CPACK_PACKAGE_NAME modloco)
+set(CPACK_PACKAGE_CONTACT "modloco developers <modloco@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "self-assembling modular robots and the self-organisation of their locomotion")
+set(CPACK_GENERATOR DEB)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "gnuplot-nox")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)
 
 if(MODLOCO_BUILD_TESTS)
   enable_testing()

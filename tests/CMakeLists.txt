@@ -18,3 +18,9 @@ if(MODLOCO_VIEWER)
             --chromium "$<$<BOOL:${MODLOCO_CHROMIUM}>:${MODLOCO_CHROMIUM}>" --work ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
   set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+
+# the installed tree: shipped presets by name, from an empty folder (docs/install.md)
+add_test(NAME install.presets
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_tree_test.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/install_tree)
+set_tests_properties(install.presets PROPERTIES TIMEOUT 300)
