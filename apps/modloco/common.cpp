@@ -21,6 +21,7 @@ double now_s() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
+
 // type names of the options that are kept as text (so that the parameter table checks their range and names the
 // key); CLI11 would show them all as TEXT
 const std::map<std::string, std::string>& text_option_types() {
@@ -37,6 +38,7 @@ const std::map<std::string, std::string>& text_option_types() {
   return types;
 }
 
+// digits only: no sign, exponent, hexadecimal or blanks, which strtoull-style parsing would bend into a seed
 std::string seed_problem(std::string& text) {
   std::uint64_t v = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
