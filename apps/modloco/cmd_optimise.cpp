@@ -146,13 +146,17 @@ std::string group_of(const std::string& params, const std::string& written) {
   std::error_code ec;
   if (p.is_relative() && fs::exists(fs::path(params).parent_path() / p, ec))
     return (fs::path(params).parent_path() / p).string();
+  std::string found;
   try {
-    return find_input(written, params, "groups", ".json");
+    found = find_input(written, params, "groups", ".json");
   } catch (const ConfigError&) {
+    found.clear();  // not a shipped group either: said below
+  }
+  if (found.empty() || !fs::exists(found, ec))
     throw ConfigError(params, 0, "meta.group",
                       "cannot read '" + written + "': it is neither beside " + params +
                           " nor under the current folder, nor a shipped group; pass --group FILE");
-  }
+  return found;
 }
 
 int run_evaluate(const EvaluateOptions& o) {

@@ -48,7 +48,8 @@ std::filesystem::path installed_data_dir();
 
 /// a file named on the command line: `given` when it exists, else the installed preset `kind`/NAME or
 /// `kind`/NAME`ext` (NAME also as the checkout's data/`kind`/NAME`ext`, so the README's commands run anywhere).
-/// Throws ConfigError naming `option` and listing the presets when neither exists.
+/// Throws ConfigError naming `option` and listing the presets when a name (no folder in it) is neither; any other
+/// path is returned as given, for its loader's own message.
 std::string find_input(const std::string& given, const std::string& option, const char* kind, const char* ext);
 
 /// refuse, before anything is read or made, a file to write that is an existing folder: throws OutputDirError

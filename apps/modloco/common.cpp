@@ -124,9 +124,9 @@ std::string find_input(const std::string& given, const std::string& option, cons
   const std::filesystem::path dir = installed_data_dir() / kind;
   std::filesystem::path name(given);
   if (name.parent_path() == std::filesystem::path("data") / kind) name = name.filename();
-  if (!name.has_parent_path())
-    for (const auto& p : {dir / name, dir / (name.string() + ext)})
-      if (std::filesystem::is_regular_file(p, ec)) return p.string();
+  if (name.has_parent_path()) return given;  // a path, not a name: the loader says what is wrong with it
+  for (const auto& p : {dir / name, dir / (name.string() + ext)})
+    if (std::filesystem::is_regular_file(p, ec)) return p.string();
   std::vector<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec))
     if (entry.path().extension() == ext) names.push_back(entry.path().stem().string());
