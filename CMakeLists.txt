@@ -92,6 +92,10 @@ add_executable(modloco_cli ${MODLOCO_APP_SOURCES})
 set_target_properties(modloco_cli PROPERTIES OUTPUT_NAME modloco)
 target_link_libraries(modloco_cli PRIVATE modloco CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(modloco_cli PRIVATE -Wall -Wextra)
+# the shipped presets are found relative to the binary (../share/modloco by default), so that an install under
+# another prefix, or a package unpacked anywhere, finds its own
+file(RELATIVE_PATH _modloco_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/modloco)
+target_compile_definitions(modloco_cli PRIVATE MODLOCO_DATA_FROM_BIN="${_modloco_data_from_bin}")
 
 # the HTML replay viewer (viewer/): three.js from npm, bundled by esbuild into one page that is compiled into
 # the binary. Packages are installed into the build tree, so build folders never share a node_modules.
@@ -110,18 +114,23 @@ if(MODLOCO_VIEWER)
   set(_vsrc ${PROJECT_SOURCE_DIR}/viewer)
   set(_vout ${PROJECT_BINARY_DIR}/viewer)
   file(GLOB _viewer_sources CONFIGURE_DEPENDS ${_vsrc}/src/*)
+  # no WORKING_DIRECTORY: Makefile generators enter it before the first COMMAND could make it, so npm enters it
+  # itself through `cmake -E chdir`
   add_custom_command(OUTPUT ${_vout}/node_modules/.modloco-installed
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_vout}
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_vsrc}/package.json ${_vsrc}/package-lock.json ${_vout}
-    COMMAND ${MODLOCO_NPM} ci --no-audit --no-fund --loglevel=error
+    COMMAND ${CMAKE_COMMAND} -E chdir ${_vout} ${MODLOCO_NPM} ci --no-audit --no-fund --loglevel=error
     COMMAND ${CMAKE_COMMAND} -E touch ${_vout}/node_modules/.modloco-installed
-    WORKING_DIRECTORY ${_vout}
     DEPENDS ${_vsrc}/package.json ${_vsrc}/package-lock.json
     COMMENT "viewer: npm ci")
   add_custom_command(OUTPUT ${_vout}/viewer_assets.cpp ${_vout}/replay_template.html
     COMMAND ${MODLOCO_NODE} ${_vsrc}/build.mjs --node-modules ${_vout}/node_modules --out ${_vout}
     DEPENDS ${_vout}/node_modules/.modloco-installed ${_vsrc}/build.mjs ${_viewer_sources}
     COMMENT "viewer: bundling three.js and the replay page")
+  # one target drives both commands and the command line depends on it: with Makefile generators a custom command
+  # whose output two targets list may otherwise run twice at once
+  add_custom_target(modloco_viewer DEPENDS ${_vout}/viewer_assets.cpp ${_vout}/replay_template.html)
+  add_dependencies(modloco_cli modloco_viewer)
   target_sources(modloco_cli PRIVATE ${_vout}/viewer_assets.cpp)
   target_compile_definitions(modloco_cli PRIVATE MODLOCO_HAVE_VIEWER=1)
   message(STATUS "modloco: viewer enabled (node ${MODLOCO_NODE})")
@@ -133,6 +142,8 @@ install(TARGETS modloco modloco_cli EXPORT modlocoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/modloco DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# the shipped groups, gaits and sweep presets, which commands take by name (docs/install.md)
+install(DIRECTORY data/groups data/gaits data/sweeps DESTINATION ${CMAKE_INSTALL_DATADIR}/modloco)
 install(EXPORT modlocoTargets NAMESPACE modloco:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/modlocoConfig.cmake.in ${PROJECT_BINARY_DIR}/modlocoConfig.cmake
@@ -140,6 +151,19 @@ configure_package_config_file(cmake/modlocoConfig.cmake.in ${PROJECT_BINARY_DIR}
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/modlocoConfig.cmake ${PROJECT_BINARY_DIR}/modlocoConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/modloco)
+
+# a Debian package of the install (`cpack -G DEB` in the build folder; docs/install.md): its dependencies are the
+# shared libraries the binary links, found by dpkg-shlibdeps (dpkg-dev)
+set(CPACK_PACKAGE_NAME modloco)
+set(CPACK_PACKAGE_CONTACT "modloco developers <modloco@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "self-assembling modular robots and the self-organisation of their locomotion")
+set(CPACK_GENERATOR DEB)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "gnuplot-nox")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)
 
 if(MODLOCO_BUILD_TESTS)
   enable_testing()

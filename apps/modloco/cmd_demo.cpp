@@ -446,6 +446,7 @@ int run_demo(const DemoOptions& o) {
                    {"version", version()},
                    {"demo", true}};
       settings.meta_json = meta.dump();
+      settings.lock_folder = false;  // the demo holds its folder's lock already
       const optim::Problem problem = optim::gait_problem(s, *group, encoding);
       optim::RunResult r;
       {

@@ -23,12 +23,14 @@
 #include <pagmo/problem.hpp>
 #include <sstream>
 #include <new>
+#include <optional>
 #include <stdexcept>
 
 #include "modloco/csv.hpp"
 #include "modloco/files.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/rng.hpp"
+#include "modloco/run_lock.hpp"
 #include "modloco/version.hpp"
 #include "io/json_input.hpp"
 #include "optim/bridge.hpp"
@@ -268,8 +270,12 @@ class Run {
 
   RunResult go(bool resume, const std::function<void(const Progress&)>& progress) {
     prepare_output_dir(dir_);
+    // one run at a time in a folder (docs/hardening.md, "Run folders"); under MPI only rank 0 gets here
+    std::optional<RunLock> lock;
+    if (settings_.lock_folder) lock.emplace(dir_, "optimise");
     SignalGuard guard(settings_.handle_signals);
     RunResult r;
+    if (lock && !lock->stale_owner().empty()) r.lock_note = "took over the lock left by " + lock->stale_owner();
     const std::filesystem::path ck = dir_ / "checkpoint";
     if (resume) {
       if (!std::filesystem::exists(ck))

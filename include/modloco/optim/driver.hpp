@@ -26,6 +26,8 @@ struct Settings {
                                  ///< group...); not compared on resume
   bool handle_signals = true;    ///< catch SIGINT/SIGTERM during the run: finish the step, write the
                                  ///< checkpoint, return interrupted (a second signal kills as usual)
+  bool lock_folder = true;       ///< hold out_dir's RunLock during the run (one run at a time in a folder);
+                                 ///< false for a caller that already holds it (the demo)
 };
 
 /// what the progress callback gets after every step
@@ -57,6 +59,7 @@ struct RunResult {
   double best_at_seconds = 0;
   std::uint64_t unused_prefetch = 0;  ///< candidates evaluated ahead that the algorithm never asked for
   bool plotted = false;               ///< false when gnuplot is missing or failed (the .gp script is left)
+  std::string lock_note;              ///< "took over the lock left by ..." when a dead run's lock was taken over
 };
 
 /// Run `settings.algo` on `problem`, evaluating through `evaluator` (which must evaluate the same problem),
