@@ -70,7 +70,6 @@ def relative(base, p):
 variant("world-ring.json", lambda d: d["docks"].append(
     {"a": {"face": "long_top", "module": 0}, "b": {"face": "long_top", "module": 3},
      "rel": relative(d["modules"][0]["bodies"]["long"], d["modules"][3]["bodies"]["long"]), "time": 0.0}))
-variant("world-target-beyond-pi-2.json", setitem(["modules", 1, "target", 0], 2.5))
 variant("world-negative-mode-time.json", setitem(["modules", 2, "mode_time"], -1.0))
 variant("world-rng-all-zero.json", setitem(["modules", 0, "wander", "rng"], [0, 0, 0, 0]))
 variant("world-dock-rel-off.json", lambda d: d["docks"][1]["rel"]["pos"].__setitem__(

@@ -27,7 +27,6 @@ namespace {
 
 constexpr double kMaxPosition = 1e4;  // m: far beyond any arena
 constexpr double kMaxSpeed = 1e6;     // m/s and rad/s: far beyond the explosion thresholds
-constexpr double kMaxJointLimit = kPi / 2;  // rad: the upper end of module.joint_limit's range
 // how far a docked pair's bodies may be from their dock's rel (docs/world-format.md says how these were chosen)
 constexpr double kDockShiftTolerance = 0.01;         // m
 constexpr double kDockTurnTolerance = kPi / 180 * 30;  // rad
@@ -248,12 +247,6 @@ WorldState world_from_text(std::string_view text, const std::string& source) {
     if (m.mode_time < 0) r.fail(p + ".mode_time", "negative");
     m.passive = r.boolean(mj, p, "passive");
     m.target = r.array<2>(mj, p, "target");
-    // no scenario's joints reach beyond ±pi/2 (module.joint_limit's range), so such a target is damage; one
-    // within that but beyond this scenario's limit is clamped to it when the world is built, as the API does
-    for (int k = 0; k < 2; ++k)
-      if (std::abs(m.target[k]) > kMaxJointLimit)
-        r.fail(p + ".target[" + std::to_string(k) + "]",
-               "value " + detail::format_double(m.target[k]) + " beyond ±pi/2 rad, the widest joint limit");
     m.wheel_speed = r.array<2>(mj, p, "wheel_speed");
     m.joint_angle = r.array<2>(mj, p, "joint_angle");
     const json& bodies = r.member(mj, p, "bodies");

@@ -771,8 +771,6 @@ World::World(const Scenario& s, const WorldState& st) : impl_(std::make_unique<I
     const int id = mb.st.id;
     mb.st = ms;
     mb.st.id = id;
-    // as set_joint_target does: a file made under a wider module.joint_limit asks for more than these joints reach
-    for (double& t : mb.st.target) t = std::clamp(t, -I.sc.module.joint_limit, I.sc.module.joint_limit);
   }
   for (const Dock& d : st.docks) I.restore_dock(d);
   I.time = st.time;

@@ -199,27 +199,6 @@ TEST(WorldFile, ANegativeModeTimeAndAnAllZeroGeneratorAreRefused) {
   EXPECT_NO_THROW(world_from_text(j.dump(1), "w.json"));
 }
 
-// issue 22, item 3: the API clamps joint targets to the joint limit; a world file's targets went in as written
-TEST(WorldFile, JointTargetsBeyondEveryLimitAreRefusedAndBeyondTheScenariosAreClamped) {
-  nlohmann::json j = nlohmann::json::parse(saved_text());
-  j["modules"][0]["target"] = {2.5, 0.0};
-  expect_refused(j.dump(1), "modules[0].target[0]", "beyond ±pi/2");
-  j["modules"][0]["target"] = {0.0, -kPi / 2};  // the widest limit itself is a target some scenario allows
-  EXPECT_NO_THROW(world_from_text(j.dump(1), "w.json"));
-
-  Scenario s = small_scene();
-  s.module.joint_limit = 0.5;
-  j["modules"][0]["target"] = {1.2, -0.3};
-  j["modules"][1]["target"] = {-kPi / 2, 0.7};
-  World w(s, world_from_text(j.dump(1), "w.json"));
-  const WorldState st = w.state();
-  EXPECT_EQ(st.modules[0].target, (std::array<double, 2>{0.5, -0.3}));
-  EXPECT_EQ(st.modules[1].target, (std::array<double, 2>{-0.5, 0.5}));
-  // as the API does it
-  w.set_joint_target(2, 0, 1.2);
-  EXPECT_EQ(w.state().modules[2].target[0], 0.5);
-}
-
 // issue 22, item 5: a dock whose rel disagrees with its modules' bodies was accepted (and then flung the group)
 TEST(WorldFile, ADockRelInconsistentWithTheBodiesIsRefused) {
   nlohmann::json j = nlohmann::json::parse(saved_text());
