@@ -7,6 +7,7 @@
 #include "modloco/cpg/network.hpp"
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/locomotion.hpp"
+#include "locomotion/honesty.hpp"
 
 namespace modloco {
 
@@ -200,27 +201,11 @@ class Drive {
   std::optional<cpg::Network> net_;
 };
 
-Vec3 com_velocity(const World& w) {
-  Vec3 p{0, 0, 0};
-  double mass = 0;
-  for (int m = 0; m < w.module_count(); ++m)
-    for (Part part : {Part::long_part, Part::short_part}) {
-      const double pm = w.scenario().module.density * 8 * half_extents(w.scenario().module, part)[0] *
-                        half_extents(w.scenario().module, part)[1] * half_extents(w.scenario().module, part)[2];
-      p = p + pm * w.body(m, part).linvel;
-      mass += pm;
-    }
-  return (1 / mass) * p;
-}
-
 Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool check_steps,
                     GaitObserver* observer) {
   Evaluation ev;
   const LocomotionParams& L = base.locomotion;
-  Scenario s = base;
-  s.world.solver = L.solver;
-  s.world.arena_radius = L.arena_radius;
-  s.dock.enabled = false;  // the group keeps its shape: no new docks among its own modules
+  const Scenario s = detail::moving_scenario(base);
   const double dt = s.world.step;
   const Wiring wiring = wire_group(static_cast<int>(group.modules.size()), group.docks);
   if (gait.osc.size() != wiring.neighbours.size())
@@ -284,9 +269,8 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   } else {
     w.advance_to(static_cast<double>(settle_steps) * dt);
   }
-  const double z0 = w.centre_of_mass()[2];
+  detail::HonestyMeter meter{w.centre_of_mass()[2]};
   Vec3 p0{0, 0, 0};
-  double airborne = 0;
   for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
     if (!drive.step()) {
       ev.rejected = true;
@@ -302,22 +286,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     w.step();
     if (observer) observer->step(w);
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
-    // the honesty measures, over the transition and the evaluation
-    const Vec3 c = w.centre_of_mass();
-    ev.max_rise = std::max(ev.max_rise, c[2] - z0);
-    ev.max_vertical_speed = std::max(ev.max_vertical_speed, std::abs(com_velocity(w)[2]));
-    airborne = w.contact_stats().ground_box_pairs == 0 ? airborne + dt : 0;
-    ev.max_airborne = std::max(ev.max_airborne, airborne);
-    ev.max_depth = std::max(ev.max_depth, w.contact_stats().max_depth);
-    for (int m = 0; m < w.module_count(); ++m)
-      for (int a = 0; a < 2; ++a) ev.max_joint_excess = std::max(ev.max_joint_excess, std::abs(w.joint_angle(m, a)) - limit);
-    for (const Dock& d : w.docks()) {
-      // where b's part is in a's part frame, against where it was when the dock formed
-      const Pose pa = w.body(d.a.module, face_geometry(s.module, d.a.face).part).pose;
-      const Pose pb = w.body(d.b.module, face_geometry(s.module, d.b.face).part).pose;
-      ev.max_dock_gap = std::max(ev.max_dock_gap, norm(relative(pa, pb).pos - d.rel.pos));
-    }
-    ev.solver_messages += w.contact_stats().solver_messages;
+    meter.observe(w, ev);  // the honesty measures, over the transition and the evaluation
   }
   if (observer) observer->end(w);
   ev.sim_seconds += w.time();
@@ -338,31 +307,8 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     ev.fitness = 0;
   };
   char buf[400];
-  if (ev.max_rise > L.max_rise) {
-    std::snprintf(buf, sizeof buf, "airborne: centre of mass rose %.3f m (locomotion.max_rise %.3f)", ev.max_rise, L.max_rise);
-    reject(buf);
-  } else if (ev.max_vertical_speed > L.max_vertical_speed) {
-    std::snprintf(buf, sizeof buf, "bouncing: vertical speed %.3f m/s (locomotion.max_vertical_speed %.3f)",
-                  ev.max_vertical_speed, L.max_vertical_speed);
-    reject(buf);
-  } else if (ev.max_airborne > L.max_airborne) {
-    std::snprintf(buf, sizeof buf, "airborne: no box on the ground for %.3f s (locomotion.max_airborne %.3f)",
-                  ev.max_airborne, L.max_airborne);
-    reject(buf);
-  } else if (ev.max_depth > L.max_depth) {
-    std::snprintf(buf, sizeof buf, "penetration: contact %.4f m deep (locomotion.max_depth %.4f)", ev.max_depth, L.max_depth);
-    reject(buf);
-  } else if (ev.max_joint_excess > L.max_joint_excess) {
-    std::snprintf(buf, sizeof buf, "joint limit: passed by %.3f rad (locomotion.max_joint_excess %.3f)",
-                  ev.max_joint_excess, L.max_joint_excess);
-    reject(buf);
-  } else if (ev.max_dock_gap > L.max_dock_gap) {
-    std::snprintf(buf, sizeof buf, "dock torn: faces %.4f m apart (locomotion.max_dock_gap %.4f)", ev.max_dock_gap,
-                  L.max_dock_gap);
-    reject(buf);
-  } else if (ev.solver_messages > 0) {
-    std::snprintf(buf, sizeof buf, "solver trouble: ODE raised %d solver messages", ev.solver_messages);
-    reject(buf);
+  if (const std::string why = detail::honesty_verdict(ev, L); !why.empty()) {
+    reject(why);
   } else if (check_steps && ev.distance > L.half_step_min) {
     // a physical gait does not depend on the step: re-run at h/2, h/4, ... and compare each with the distance the
     // optimiser sees. Each finer run is compared with the full-step one, not with its neighbour, so a distance
