@@ -36,6 +36,7 @@ void add_view_command(CLI::App& app, Action& action);
 void add_group_command(CLI::App& app, Action& action);
 void add_sweep_command(CLI::App& app, Action& action);
 void add_optimise_command(CLI::App& app, Action& action);
+void add_learn_command(CLI::App& app, Action& action);
 void add_demo_command(CLI::App& app, Action& action);
 
 /// under mpirun/srun, join the MPI session (into `mpi`); outside them, leave `mpi` empty. False when this

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   modloco::cli::add_group_command(app, action);
   modloco::cli::add_sweep_command(app, action);
   modloco::cli::add_optimise_command(app, action);
+  modloco::cli::add_learn_command(app, action);
   modloco::cli::add_config_command(app, action);
   modloco::cli::add_view_command(app, action);
   try {

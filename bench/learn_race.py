@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""On-line learning benchmark (issue 18, docs/learning.md): `modloco learn` on groups x methods x seeds, then a report
+of the simulated time to an honest 0.5 m and 1 m per 20 s and the best distance, each best re-scored off-line.
+
+  bench/learn_race.py run    --modloco build/modloco --out runs/learn --groups chain4 chain8 --methods spsa random \
+                             --seeds 1 2 3 4 5 --time 30m --procs 1
+  bench/learn_race.py report --modloco build/modloco --out runs/learn
+
+`run` skips finished runs and resumes interrupted ones (`--resume`), under `nice -n 10`; each run's CPU time (user +
+sys of the learn process) goes to DIR/cpu_s. `report` reads every log.csv: the time to a distance is the simulated
+time at the end of the first window whose honest reward reaches it; the median is over seeds, a run that never
+reached it counting as longer than its budget. Each best.json is re-scored with `modloco evaluate` (default 20 s,
+finer-step checks included).
+"""
+import argparse
+import csv
+import os
+import statistics
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_one(modloco, out, group, method, seed, time, extra):
+    d = out / f"{group}-{method}-s{seed}"
+    if (d / "done").exists():
+        return d
+    cmd = ["nice", "-n", "10", modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
+           "--method", method, "--seed", str(seed), "--time", time, "--out", str(d)] + extra
+    if (d / "checkpoint").exists():
+        cmd.append("--resume")
+    log = out / f"{d.name}.stdout"
+    with open(log, "w") as f:
+        p = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT)
+        _, status, ru = os.wait4(p.pid, 0)  # this child's own CPU time, whatever else runs in parallel
+    p.returncode = os.waitstatus_to_exitcode(status)
+    cpu = ru.ru_utime + ru.ru_stime
+    p.stdout, p.stderr = log.read_text(), ""
+    prev = float((d / "cpu_s").read_text()) if (d / "cpu_s").exists() else 0.0
+    if d.exists():
+        (d / "cpu_s").write_text(f"{prev + cpu:.1f}\n")
+    if p.returncode == 0:
+        (d / "done").write_text(p.stdout)
+    else:
+        sys.stderr.write(f"{d}: exit {p.returncode}\n{p.stdout}{p.stderr}")
+    return d
+
+
+def first_time(rows, reward):
+    for r in rows:
+        if float(r["reward"]) >= reward and r["verdict"] == "":
+            return float(r["time_s"])
+    return None
+
+
+def rescore(modloco, genome):
+    p = subprocess.run(["nice", "-n", "10", modloco, "evaluate", "--params", str(genome)], capture_output=True,
+                       text=True)
+    fit = next((float(l.split()[1]) for l in p.stdout.splitlines() if l.startswith("fitness ")), None)
+    verdict = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else p.stderr.strip()
+    return fit, verdict
+
+
+def fmt_median(times, n, budget_s):
+    reached = [t for t in times if t is not None]
+    if len(reached) * 2 <= n:
+        return f"> {budget_s / 60:.0f} min ({len(reached)} of {n})"
+    vals = sorted(t if t is not None else float("inf") for t in times)
+    med = statistics.median_low(vals) if n % 2 == 0 else statistics.median(vals)
+    return f"{med / 60:.1f} min ({len(reached)} of {n})"
+
+
+def report(args):
+    out = Path(args.out)
+    groups = {}
+    for d in sorted(out.iterdir()):
+        if not (d / "log.csv").exists():
+            continue
+        group, method, seed = d.name.rsplit("-", 2)
+        groups.setdefault((group, method), []).append(d)
+    print("| group | method | seeds | best window per seed (m / 20 s) | to 0.5 m: median (reached by) | "
+          "to 1 m: median (reached by) | best re-scored off-line (m / 20 s, verdict) | CPU per run |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (group, method), dirs in sorted(groups.items()):
+        t05, t1, bests, offline, cpus = [], [], [], [], []
+        budget = 0
+        for d in dirs:
+            rows = list(csv.DictReader(open(d / "log.csv")))
+            budget = max(budget, float(rows[-1]["time_s"]) if rows else 0)
+            t05.append(first_time(rows, 0.5))
+            t1.append(first_time(rows, 1.0))
+            bests.append(float(rows[-1]["best"]) if rows else 0)
+            if (d / "best.json").exists():
+                fit, verdict = rescore(args.modloco, d / "best.json")
+                offline.append(f"{fit:.3f} ({'ok' if verdict == 'accepted' else verdict[:40]})")
+            else:
+                offline.append("none")
+            if (d / "cpu_s").exists():
+                cpus.append(float((d / "cpu_s").read_text()))
+        cpu = f"{statistics.median(cpus):.0f} s" if cpus else "?"
+        print(f"| {group} | {method} | {len(dirs)} | {', '.join(f'{b:.3f}' for b in bests)} | "
+              f"{fmt_median(t05, len(dirs), budget)} | {fmt_median(t1, len(dirs), budget)} | "
+              f"{'; '.join(offline)} | {cpu} |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=["run", "report"])
+    ap.add_argument("--modloco", default=str(ROOT / "build/modloco"))
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--groups", nargs="+", default=["chain4", "chain8"])
+    ap.add_argument("--methods", nargs="+", default=["spsa", "random"])
+    ap.add_argument("--seeds", nargs="+", default=["1", "2", "3", "4", "5"])
+    ap.add_argument("--time", default="30m")
+    ap.add_argument("--procs", type=int, default=1)
+    ap.add_argument("--extra", default="", help="more learn flags, e.g. '--window 5'")
+    args = ap.parse_args()
+    if args.what == "report":
+        return report(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(g, m, s) for g in args.groups for m in args.methods for s in args.seeds]
+    with ThreadPoolExecutor(max_workers=args.procs) as pool:
+        for d in pool.map(lambda j: run_one(args.modloco, out, *j, args.time, args.extra.split()), jobs):
+            print(d, flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+#pragma once
+/// On-line learning of a gait (issue 18): the group keeps moving while a learner changes the parameters of its
+/// harmonic oscillators (Eq 4.1, the harmonic encoding of locomotion.hpp). No reset, no re-placement: each new
+/// parameter set is blended in from the running one over locomotion.transition (the seed's §4.2 step 2), then
+/// measured over a window; the reward is the honest horizontal distance of the centre of mass over that window,
+/// scaled to metres per 20 s. A window in which an honesty check fires earns 0. docs/learning.md.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "modloco/locomotion.hpp"
+#include "modloco/params.hpp"
+#include "modloco/world.hpp"
+
+namespace modloco {
+
+/// how the parameters are changed between windows
+enum class LearnMethod {
+  spsa,    ///< simultaneous-perturbation stochastic approximation (Spall 1992), two windows per iteration
+  random,  ///< the seed's §4.2: every module perturbs its own parameters around the best; kept if better
+};
+const char* to_string(LearnMethod m);
+/// "spsa" or "random"; throws std::invalid_argument otherwise
+LearnMethod parse_learn_method(const std::string& s);
+
+/// everything of a learning run that is not in the Scenario
+struct LearnSettings {
+  LearnMethod method = LearnMethod::spsa;
+  std::uint64_t seed = 1;
+  double window = 10;           ///< each parameter set is measured over this time after its blend (s)
+  double reward_time = 20;      ///< rewards are distances scaled to this time, as off-line fitness is (s)
+  double sigma = 0.1;           ///< random: standard deviation of a gene's step (share of its range, 1)
+  double gain = 0.02;           ///< spsa a: gene step per unit of estimated gradient ((m / reward_time)^-1)
+  double perturbation = 0.05;   ///< spsa c: every gene moves by +-c in a probe pair (share of its range, 1)
+  double max_step = 0.05;       ///< spsa: no gene moves further than this in one iteration (share of its range, 1)
+  /// finer-step re-runs of every window (h/2, ...); a window that would be the new best gets
+  /// locomotion.step_checks of them, as off-line evaluation does
+  int window_step_checks = 1;
+  /// a short check of the values (positive times, steps in (0, 1)); empty when fine, else "field: problem"
+  std::string problem() const;
+};
+
+/// what one window measured
+struct WindowResult {
+  double distance = 0;     ///< horizontal distance of the centre of mass from the blend's end to the window's end (m)
+  double reward = 0;       ///< distance scaled to reward_time, or 0 when a check fired (m per reward_time)
+  std::string verdict;     ///< empty, or the check that fired (the sentences of evaluate_gait; "exploded: ...")
+  bool restored = false;   ///< the world exploded and was put back to the window's start
+  Evaluation measures;     ///< the honesty measures of the window (blend included); distance and fitness unused
+  std::vector<Evaluation::FinerRun> finer;  ///< the finer-step re-runs that ran (distance 0: rejected there)
+  double check_seconds = 0;  ///< simulated time of those re-runs (s)
+};
+
+/// a group that keeps moving: the physics of on-line learning. Parameters are harmonic genes in [0, 1].
+class MovingGroup {
+ public:
+  /// everything needed to continue a moving group elsewhere
+  struct Snapshot {
+    WorldState world;                            ///< canonicalised (World::canonicalise)
+    std::optional<std::vector<double>> running;  ///< the genes driving the joints; none: holding still
+    double settled_height = 0;                   ///< the centre of mass's height after settling (m)
+    double airborne = 0;                         ///< how long no box has touched the ground until now (s)
+  };
+
+  /// the stood group (group.hpp stand_group) settles for locomotion.settle holding its joints
+  MovingGroup(const Scenario& s, const WorldState& group);
+  /// continue bit for bit from a snapshot() of a group made from the same scenario and group
+  MovingGroup(const Scenario& s, const WorldState& group, const Snapshot& from);
+  ~MovingGroup();
+  MovingGroup(const MovingGroup&) = delete;
+  MovingGroup& operator=(const MovingGroup&) = delete;
+
+  /// blend from the running controller to `genes` over locomotion.transition, then measure over `window` (s),
+  /// rewards scaled to `reward_time` (s); `genes` drive the joints from then on. An exploded world is put back
+  /// to the window's start and keeps its previous controller. A window that passes the other checks with a reward
+  /// above locomotion.half_step_min is run again from its start at the step halved 1..`step_checks` times
+  /// (max(step_checks, locomotion.step_checks) times when its reward is above `best`), as evaluate_gait does; a
+  /// finer distance off by more than locomotion.half_step_tolerance earns 0.
+  WindowResult run_window(const std::vector<double>& genes, double window, double reward_time, int step_checks,
+                          double best = std::numeric_limits<double>::infinity());
+  /// the state now; canonicalises the world (as every window's start does)
+  Snapshot snapshot();
+  std::size_t genes() const;  ///< harmonic genes of the group
+  const World& world() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// after each window: its index (0, 1, ...), the simulated time at its end (s), its result and the best reward so far
+struct LearnStep {
+  std::uint64_t window = 0;
+  double time = 0;
+  double best = 0;
+  const WindowResult* result = nullptr;
+};
+
+struct LearnResult {
+  std::uint64_t windows = 0;      ///< windows run in all (earlier sessions included)
+  double time = 0;                ///< simulated learning time (s)
+  double best = 0;                ///< best window reward (m per reward_time)
+  std::vector<double> best_genes; ///< the parameters that earned it
+  std::vector<double> final_genes;///< the learner's parameters at the end (spsa: theta; random: the best)
+  bool finished = false;          ///< the budget is spent; false when `keep_going` stopped the run
+  bool resumed = false;
+};
+
+/// learn for `budget` simulated seconds in `dir`: log.csv, best.json and final.json (harmonic genomes that
+/// `modloco evaluate` re-scores), progress.png/.svg, and after every window an atomic checkpoint, so that a
+/// run killed at any point and resumed (`resume`) writes exactly what an unbroken run writes. `group_source`
+/// names the group file in the genomes' meta. `keep_going` runs after each window's files are written;
+/// returning false stops there. Throws OutputDirError for a folder that cannot be used or resumed,
+/// std::invalid_argument for bad settings.
+LearnResult run_learning(const Scenario& s, const WorldState& group, const std::string& group_source,
+                         const LearnSettings& settings, double budget, const std::filesystem::path& dir, bool resume,
+                         const std::function<bool(const LearnStep&)>& keep_going = {});
+
+}  // namespace modloco

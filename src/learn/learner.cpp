@@ -1,0 +1,369 @@
+// On-line learning runs: SPSA and the seed's §4.2 random search choose the next parameter set from the rewards of
+// the windows so far; the run writes its log, genomes and an atomic checkpoint after every window.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "modloco/config.hpp"
+#include "modloco/files.hpp"
+#include "modloco/learn.hpp"
+#include "modloco/plot.hpp"
+#include "modloco/rng.hpp"
+#include "modloco/version.hpp"
+#include "modloco/world_file.hpp"
+
+namespace modloco {
+
+namespace {
+
+using nlohmann::json;
+constexpr const char* kCheckpointFormat = "modloco-learn-checkpoint";
+constexpr int kCheckpointVersion = 1;
+constexpr const char* kLogHeader = "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict\n";
+
+// harmonic genes come in threes per oscillator (amplitude, phase, offset: decode); the phase is a circle
+bool is_phase(std::size_t gene) { return gene % 3 == 1; }
+double wrap(double x) { return x - std::floor(x); }
+double reflect(double x) {
+  x = std::fmod(std::abs(x), 2.0);
+  return x > 1 ? 2 - x : x;
+}
+
+std::string fmt(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.6f", v);
+  return b;
+}
+
+std::string csv_quoted(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+json rng_json(const Rng& r) {
+  json a = json::array();
+  for (std::uint64_t w : r.state()) a.push_back(w);
+  return a;
+}
+void rng_from(Rng& r, const json& a) {
+  Rng::State st{};
+  for (std::size_t i = 0; i < st.size(); ++i) st[i] = a.at(i).get<std::uint64_t>();
+  r.set_state(st);
+}
+
+json settings_json(const LearnSettings& ls) {
+  return {{"method", to_string(ls.method)}, {"seed", ls.seed},       {"window", ls.window},
+          {"window_step_checks", ls.window_step_checks},
+          {"reward_time", ls.reward_time},  {"sigma", ls.sigma},     {"gain", ls.gain},
+          {"perturbation", ls.perturbation}, {"max_step", ls.max_step}};
+}
+
+// what the learners know between windows; all of it goes into the checkpoint
+struct LearnerState {
+  std::vector<double> theta;  // spsa: the estimate; random: the best point
+  double theta_reward = -1;   // random: the reward theta earned (-1: not measured yet)
+  std::uint64_t iteration = 0;
+  bool minus_next = false;    // spsa: the plus probe of this iteration has run
+  std::vector<int> delta;     // spsa: the iteration's perturbation directions
+  double plus_reward = 0;
+  std::vector<double> plus, candidate;
+  Rng rng;                    // spsa: the perturbation directions
+  std::vector<Rng> module_rngs;  // random: one stream per module, as the off-line `random` has
+  std::uint64_t windows = 0;
+  double spent = 0;           // simulated seconds of the moving group, exploded windows included
+  double check_seconds = 0;   // simulated seconds of the finer-step re-runs
+  double best = 0;
+  std::vector<double> best_genes;
+  double best_time = 0;
+  std::uint64_t log_rows = 0;
+
+  json to_json() const {
+    json m = json::array();
+    for (const Rng& r : module_rngs) m.push_back(rng_json(r));
+    return {{"theta", theta}, {"theta_reward", theta_reward}, {"iteration", iteration}, {"minus_next", minus_next},
+            {"delta", delta}, {"plus_reward", plus_reward},   {"plus", plus},           {"rng", rng_json(rng)},
+            {"module_rngs", m}, {"windows", windows},         {"spent", spent}, {"check_seconds", check_seconds}, {"best", best},
+            {"best_genes", best_genes}, {"best_time", best_time}, {"log_rows", log_rows}};
+  }
+  void from_json(const json& j) {
+    theta = j.at("theta").get<std::vector<double>>();
+    theta_reward = j.at("theta_reward").get<double>();
+    iteration = j.at("iteration").get<std::uint64_t>();
+    minus_next = j.at("minus_next").get<bool>();
+    delta = j.at("delta").get<std::vector<int>>();
+    plus_reward = j.at("plus_reward").get<double>();
+    plus = j.at("plus").get<std::vector<double>>();
+    rng_from(rng, j.at("rng"));
+    module_rngs.clear();
+    for (const json& r : j.at("module_rngs")) {
+      module_rngs.emplace_back();
+      rng_from(module_rngs.back(), r);
+    }
+    windows = j.at("windows").get<std::uint64_t>();
+    spent = j.at("spent").get<double>();
+    check_seconds = j.at("check_seconds").get<double>();
+    best = j.at("best").get<double>();
+    best_genes = j.at("best_genes").get<std::vector<double>>();
+    best_time = j.at("best_time").get<double>();
+    log_rows = j.at("log_rows").get<std::uint64_t>();
+  }
+};
+
+class Learner {
+ public:
+  Learner(const LearnSettings& ls, std::vector<std::size_t> blocks) : ls_(ls), blocks_(std::move(blocks)) {}
+
+  void start(LearnerState& st) const {
+    Rng init(derive_seed(ls_.seed, 0, "learn-start"));
+    st.theta.resize(blocks_.back());
+    for (double& x : st.theta) x = init.uniform();
+    st.rng = Rng(derive_seed(ls_.seed, 0, "learn-spsa"));
+    for (std::size_t m = 0; m + 1 < blocks_.size(); ++m)
+      st.module_rngs.emplace_back(derive_seed(ls_.seed, m, "learn-random"));
+  }
+
+  // the next parameter set to run, and what to call it in the log
+  std::string propose(LearnerState& st) const {
+    const std::size_t n = st.theta.size();
+    st.candidate = st.theta;
+    if (ls_.method == LearnMethod::random) {
+      if (st.theta_reward < 0) return "start";
+      for (std::size_t m = 0; m + 1 < blocks_.size(); ++m)
+        for (std::size_t k = blocks_[m]; k < blocks_[m + 1]; ++k) {
+          const double x = st.theta[k] + ls_.sigma * st.module_rngs[m].normal();
+          st.candidate[k] = is_phase(k) ? wrap(x) : reflect(x);
+        }
+      return "probe";
+    }
+    if (!st.minus_next) {
+      st.delta.resize(n);
+      for (int& d : st.delta) d = st.rng.bernoulli(0.5) ? 1 : -1;
+    }
+    const double sign = st.minus_next ? -1 : 1;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = st.theta[k] + sign * ls_.perturbation * st.delta[k];
+      st.candidate[k] = is_phase(k) ? wrap(x) : std::clamp(x, 0.0, 1.0);
+    }
+    return st.minus_next ? "minus" : "plus";
+  }
+
+  // learn from the reward the candidate earned; returns how far theta moved (RMS over the genes)
+  double learn(LearnerState& st, double reward) const {
+    const std::size_t n = st.theta.size();
+    const std::vector<double> before = st.theta;
+    if (ls_.method == LearnMethod::random) {
+      if (reward > st.theta_reward) {
+        st.theta = st.candidate;
+        st.theta_reward = reward;
+      }
+    } else if (!st.minus_next) {
+      st.plus = st.candidate;
+      st.plus_reward = reward;
+      st.minus_next = true;
+    } else {
+      // gradient estimate over the probes' real separation (a clamped gene moved less than 2c; a phase wrapped)
+      for (std::size_t k = 0; k < n; ++k) {
+        const double sep = is_phase(k) ? 2 * ls_.perturbation * st.delta[k] : st.plus[k] - st.candidate[k];
+        if (std::abs(sep) < 1e-12) continue;
+        const double step = std::clamp(ls_.gain * (st.plus_reward - reward) / sep, -ls_.max_step, ls_.max_step);
+        const double x = st.theta[k] + step;
+        st.theta[k] = is_phase(k) ? wrap(x) : std::clamp(x, 0.0, 1.0);
+      }
+      st.minus_next = false;
+      ++st.iteration;
+    }
+    double sq = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      double d = st.theta[k] - before[k];
+      if (is_phase(k)) d -= std::round(d);
+      sq += d * d;
+    }
+    return std::sqrt(sq / static_cast<double>(n));
+  }
+
+ private:
+  const LearnSettings& ls_;
+  std::vector<std::size_t> blocks_;
+};
+
+std::string plot_script(double total_seconds, double reward_time) {
+  const bool minutes = total_seconds >= 120;
+  std::ostringstream s;
+  s << "set datafile separator ','\n"
+    << "set title 'on-line learning: speed of each window and the best so far'\n"
+    << "set xlabel 'simulated learning time (" << (minutes ? "min" : "s") << ")'\n"
+    << "set ylabel 'speed (m/s)'\n"
+    << "set grid\nset key top left\n"
+    << "plot 'log.csv' skip 1 using ($2/" << (minutes ? 60 : 1) << "):($5/" << fmt(reward_time)
+    << ") with points pt 7 ps 0.4 lc rgb '#9ecae1' title 'window (0: a check fired)', \\\n"
+    << "     'log.csv' skip 1 using ($2/" << (minutes ? 60 : 1) << "):($6/" << fmt(reward_time)
+    << ") with steps lw 2 lc rgb '#08519c' title 'best so far'\n";
+  return s.str();
+}
+
+void append_row(const std::filesystem::path& p, const std::string& row) {
+  std::ofstream f(p, std::ios::app | std::ios::binary);
+  f << row;
+  f.flush();
+  if (!f) throw std::runtime_error(p.string() + ": cannot append a row");
+}
+
+// keep the header and the rows the checkpoint knows; a row after them belongs to a window that is run again
+void trim_log(const std::filesystem::path& p, std::uint64_t rows) {
+  std::string text;
+  try {
+    text = read_file(p);
+  } catch (const std::exception&) {
+    throw OutputDirError(p.string() + ": missing: cannot resume without the log the checkpoint continues");
+  }
+  if (text.rfind(kLogHeader, 0) != 0) throw OutputDirError(p.string() + ": not a modloco learning log");
+  std::size_t pos = 0;
+  for (std::uint64_t line = 0; line < rows + 1; ++line) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos)
+      throw OutputDirError(p.string() + ": has fewer rows than the checkpoint's " + std::to_string(rows));
+    pos = nl + 1;
+  }
+  if (pos != text.size()) write_file_atomic(p, text.substr(0, pos));
+}
+
+double mean_amplitude(const Scenario& s, const WorldState& group, const std::vector<double>& genes) {
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  const Gait g = decode(w, Encoding::harmonic, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin);
+  double sum = 0;
+  for (const OscGene& o : g.osc) sum += o.amplitude;
+  return sum / static_cast<double>(g.osc.size());
+}
+
+}  // namespace
+
+LearnResult run_learning(const Scenario& s, const WorldState& group, const std::string& group_source,
+                         const LearnSettings& ls, double budget, const std::filesystem::path& dir, bool resume,
+                         const std::function<bool(const LearnStep&)>& keep_going) {
+  if (const std::string why = ls.problem(); !why.empty()) throw std::invalid_argument("learn: " + why);
+  if (!std::isfinite(budget) || budget <= 0) throw std::invalid_argument("learn: the budget must be positive");
+  const std::filesystem::path checkpoint = dir / "checkpoint", log = dir / "log.csv";
+  if (resume && !std::filesystem::exists(checkpoint))
+    throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
+  if (!resume && std::filesystem::exists(checkpoint))
+    throw OutputDirError(dir.string() + " already holds a checkpoint: resume it with --resume, or choose another folder");
+
+  const Wiring wiring = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  const Learner learner(ls, genome_blocks(wiring, Encoding::harmonic));
+  const std::string hash = config_hash(s);
+  const std::string group_text = world_to_text(group, "");
+  const json identity = {{"settings", settings_json(ls)},
+                         {"config_hash", hash},
+                         {"group_hash", std::to_string(fnv1a(group_text))}};
+  LearnerState st;
+  std::unique_ptr<MovingGroup> moving;
+  if (resume) {
+    json cp;
+    try {
+      cp = json::parse(read_file(checkpoint));
+      if (cp.at("format") != kCheckpointFormat || cp.at("version") != kCheckpointVersion)
+        throw std::runtime_error("not a version " + std::to_string(kCheckpointVersion) + " learning checkpoint");
+    } catch (const std::exception& e) {
+      throw OutputDirError(checkpoint.string() + ": " + e.what());
+    }
+    for (const auto& [key, value] : identity.items())
+      if (cp.value(key, json()) != value)
+        throw OutputDirError(checkpoint.string() + ": made with other " + key +
+                             " than this run's (resume with the same group, scenario and options)");
+    try {
+      st.from_json(cp.at("learner"));
+      MovingGroup::Snapshot snap;
+      snap.world = world_from_text(cp.at("world").get<std::string>(), checkpoint.string());
+      if (!cp.at("running").is_null()) snap.running = cp.at("running").get<std::vector<double>>();
+      snap.settled_height = cp.at("settled_height").get<double>();
+      snap.airborne = cp.at("airborne").get<double>();
+      moving = std::make_unique<MovingGroup>(s, group, snap);
+    } catch (const std::exception& e) {
+      throw OutputDirError(checkpoint.string() + ": damaged: " + e.what());
+    }
+    trim_log(log, st.log_rows);
+  } else {
+    prepare_output_dir(dir);
+    write_file_atomic(log, kLogHeader);
+    learner.start(st);
+    moving = std::make_unique<MovingGroup>(s, group);
+    st.spent = s.locomotion.settle;
+  }
+
+  const json meta_base = {{"group", group_source},
+                          {"group_modules", group.modules.size()},
+                          {"encoding", to_string(Encoding::harmonic)},
+                          {"config", dump_toml(s)},
+                          {"config_hash", hash},
+                          {"version", version()},
+                          {"learn", settings_json(ls)}};
+  auto genome = [&](const std::vector<double>& genes, double reward, double at, const char* what) {
+    json meta = meta_base;
+    meta["online_reward"] = reward >= 0 ? json(reward) : json(nullptr);
+    meta["found_at_s"] = at;
+    return json{{"genes", genes}, {"info", what}, {"meta", meta}}.dump(2) + "\n";
+  };
+
+  LearnResult result;
+  result.resumed = resume;
+  bool stopped = false;
+  while (st.spent < budget && !stopped) {
+    const std::string probe = learner.propose(st);
+    const WindowResult r =
+        moving->run_window(st.candidate, ls.window, ls.reward_time, ls.window_step_checks, st.best);
+    st.spent += s.locomotion.transition + ls.window;
+    st.check_seconds += r.check_seconds;
+    ++st.windows;
+    const bool better = r.verdict.empty() && r.reward > st.best;
+    if (better) {
+      st.best = r.reward;
+      st.best_genes = st.candidate;
+      st.best_time = st.spent;
+    }
+    const double moved = learner.learn(st, r.reward);
+    append_row(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) + "," + probe + "," + fmt(r.reward) + "," +
+                        fmt(st.best) + "," + fmt(r.distance) + "," + fmt(mean_amplitude(s, group, st.candidate)) +
+                        "," + fmt(moved) + "," + csv_quoted(r.verdict) + "\n");
+    ++st.log_rows;
+    if (better)
+      write_file_atomic(dir / "best.json",
+                        genome(st.best_genes, st.best, st.best_time,
+                               "the parameters of the best honest window on-line; modloco evaluate re-scores them "
+                               "off-line"));
+    write_file_atomic(dir / "final.json", genome(st.theta, st.theta_reward, st.spent,
+                                                 ls.method == LearnMethod::spsa
+                                                     ? "SPSA's estimate theta at the end (never measured as such)"
+                                                     : "the random search's current best at the end"));
+    const MovingGroup::Snapshot snap = moving->snapshot();
+    const json cp = {{"format", kCheckpointFormat},
+                     {"version", kCheckpointVersion},
+                     {"settings", identity["settings"]},
+                     {"config_hash", hash},
+                     {"group_hash", identity["group_hash"]},
+                     {"learner", st.to_json()},
+                     {"world", world_to_text(snap.world, hash)},
+                     {"running", snap.running ? json(*snap.running) : json(nullptr)},
+                     {"settled_height", snap.settled_height},
+                     {"airborne", snap.airborne}};
+    write_file_atomic(checkpoint, cp.dump() + "\n");
+    if (keep_going) {
+      LearnStep step{st.windows - 1, st.spent, st.best, &r};
+      stopped = !keep_going(step);
+    }
+  }
+  plot_with_gnuplot(dir, "progress", plot_script(st.spent, ls.reward_time));
+  result.windows = st.windows;
+  result.time = st.spent;
+  result.best = st.best;
+  result.best_genes = st.best_genes;
+  result.final_genes = st.theta;
+  result.finished = st.spent >= budget;
+  return result;
+}
+
+}  // namespace modloco

@@ -1,0 +1,217 @@
+// On-line learning: determinism, a killed run resumed equals an unbroken one, and windows in which an honesty
+// check fires earn nothing. Short windows on the shipped 4-chain so that each test simulates seconds, not minutes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_run.hpp"
+#include "modloco/files.hpp"
+#include "modloco/learn.hpp"
+#include "modloco/optim/gait_problem.hpp"
+
+using namespace modloco;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kGroup = std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain4.json";
+
+// 0.5 s settle and blends, windows of 1 s; a new best is checked at h/2 only, as every window is
+Scenario short_scenario() {
+  Scenario s;
+  s.locomotion.settle = 0.5;
+  s.locomotion.transition = 0.5;
+  s.locomotion.step_checks = 1;
+  return s;
+}
+LearnSettings short_settings(LearnMethod m) {
+  LearnSettings ls;
+  ls.method = m;
+  ls.seed = 7;
+  ls.window = 1;
+  return ls;
+}
+fs::path scratch(const std::string& name) { return modloco::test::scratch("modloco_learn", name); }
+std::string slurp(const fs::path& p) { return modloco::test::slurp(p); }
+
+// a fresh folder: run_learning refuses to start over a checkpoint
+fs::path fresh(const std::string& name) {
+  const fs::path d = scratch(name);
+  fs::remove_all(d);
+  return d;
+}
+}  // namespace
+
+TEST(Learn, TheSameSeedWritesTheSameLogAndGenomes) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  for (LearnMethod m : {LearnMethod::spsa, LearnMethod::random}) {
+    const fs::path a = fresh(std::string("det_a_") + to_string(m)), b = fresh(std::string("det_b_") + to_string(m));
+    const LearnResult ra = run_learning(s, g, kGroup, short_settings(m), 8, a, false);
+    const LearnResult rb = run_learning(s, g, kGroup, short_settings(m), 8, b, false);
+    EXPECT_TRUE(ra.finished);
+    EXPECT_EQ(ra.windows, 5u) << "0.5 s settle, then 1.5 s per window until 8 s";
+    EXPECT_EQ(slurp(a / "log.csv"), slurp(b / "log.csv")) << to_string(m);
+    EXPECT_EQ(slurp(a / "final.json"), slurp(b / "final.json")) << to_string(m);
+    EXPECT_EQ(ra.best_genes, rb.best_genes);
+    // another seed learns something else
+    LearnSettings other = short_settings(m);
+    other.seed = 8;
+    const fs::path c = fresh(std::string("det_c_") + to_string(m));
+    run_learning(s, g, kGroup, other, 8, c, false);
+    EXPECT_NE(slurp(a / "log.csv"), slurp(c / "log.csv")) << to_string(m);
+  }
+}
+
+TEST(Learn, AKilledRunResumedWritesWhatAnUnbrokenRunWrites) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  for (LearnMethod m : {LearnMethod::spsa, LearnMethod::random}) {
+    const fs::path whole = fresh(std::string("whole_") + to_string(m)), cut = fresh(std::string("cut_") + to_string(m));
+    run_learning(s, g, kGroup, short_settings(m), 9.5, whole, false);
+    // stop after the third window (an odd one: SPSA is between its plus and its minus probe) ...
+    const LearnResult first = run_learning(s, g, kGroup, short_settings(m), 9.5, cut, false,
+                                           [](const LearnStep& st) { return st.window < 2; });
+    EXPECT_FALSE(first.finished);
+    EXPECT_EQ(first.windows, 3u);
+    // ... then the process dies while the fourth window's row is written, before its checkpoint
+    {
+      std::ofstream log(cut / "log.csv", std::ios::app);
+      log << "3,6.5000";
+    }
+    const LearnResult rest = run_learning(s, g, kGroup, short_settings(m), 9.5, cut, true);
+    EXPECT_TRUE(rest.resumed);
+    EXPECT_TRUE(rest.finished);
+    EXPECT_EQ(rest.windows, 6u);
+    for (const char* f : {"log.csv", "final.json", "checkpoint"})
+      EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << to_string(m) << ": " << f;
+    EXPECT_EQ(fs::exists(whole / "best.json"), fs::exists(cut / "best.json"));
+    if (fs::exists(whole / "best.json")) {
+      EXPECT_EQ(slurp(whole / "best.json"), slurp(cut / "best.json"));
+    }
+  }
+}
+
+TEST(Learn, ResumeRefusesAnotherSeedAndAFolderWithoutCheckpoint) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  const fs::path d = fresh("refuse");
+  EXPECT_THROW(run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 3, d, true), OutputDirError);
+  EXPECT_FALSE(fs::exists(d)) << "a refused resume makes no folder";
+  run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 3, d, false);
+  EXPECT_THROW(run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 3, d, false), OutputDirError);
+  LearnSettings other = short_settings(LearnMethod::spsa);
+  other.seed = 99;
+  EXPECT_THROW(run_learning(s, g, kGroup, other, 6, d, true), OutputDirError);
+}
+
+TEST(Learn, AWindowInWhichACheckFiresEarnsNothing) {
+  Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  // a gentle travelling wave of the pitch joints: honest, it earns its distance
+  std::vector<double> wave(24);
+  for (int m = 0; m < 4; ++m) {
+    wave[6 * m + 0] = 0, wave[6 * m + 1] = 0, wave[6 * m + 2] = 0.5;                     // yaw still
+    wave[6 * m + 3] = 0.5, wave[6 * m + 4] = 0.2 * m, wave[6 * m + 5] = 0.5;             // pitch swings
+  }
+  MovingGroup honest(s, g);
+  const WindowResult ok = honest.run_window(wave, 2, 20, 0);
+  EXPECT_EQ(ok.verdict, "");
+  EXPECT_GT(ok.distance, 0);
+  EXPECT_DOUBLE_EQ(ok.reward, ok.distance * 20 / 2);
+  // the same window with the penetration bound below any contact: the injected artifact, same motion, no reward
+  s.locomotion.max_depth = 0;
+  MovingGroup injected(s, g);
+  const WindowResult bad = injected.run_window(wave, 2, 20, 0);
+  EXPECT_EQ(bad.distance, ok.distance) << "the bound changes the verdict, not the physics";
+  EXPECT_EQ(bad.verdict.rfind("penetration: ", 0), 0u) << bad.verdict;
+  EXPECT_EQ(bad.reward, 0);
+  // a real artifact: every pitch joint slammed through its range in phase 6 times a second lifts the group
+  Scenario fast = short_scenario();
+  fast.locomotion.frequency = 6;
+  std::vector<double> slam(24);
+  for (int m = 0; m < 4; ++m) {
+    slam[6 * m + 2] = 0.5;
+    slam[6 * m + 3] = 1, slam[6 * m + 5] = 0.5;
+  }
+  MovingGroup jumping(fast, g);
+  const WindowResult jump = jumping.run_window(slam, 2, 20, 0);
+  EXPECT_FALSE(jump.verdict.empty()) << "distance " << jump.distance << " rise " << jump.measures.max_rise;
+  EXPECT_EQ(jump.reward, 0);
+}
+
+TEST(Learn, EveryWindowIsRunAgainAtFinerStepsAndANewBestAtAsManyAsOffLine) {
+  Scenario s = short_scenario();
+  s.locomotion.step_checks = 2;
+  s.locomotion.half_step_min = 0;         // every window is checked, however short its distance
+  s.locomotion.half_step_tolerance = 100;  // and passes, whatever its finer distances: here only their count matters
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  const std::vector<double> genes(24, 0.45);
+  MovingGroup a(s, g);
+  // no best to beat: the window is a new best and gets locomotion.step_checks re-runs (h/2, h/4)
+  const WindowResult first = a.run_window(genes, 1, 20, 1, -1);
+  ASSERT_EQ(first.verdict, "");
+  ASSERT_EQ(first.finer.size(), 2u);
+  EXPECT_EQ(first.finer[0].step, 0.0005);
+  EXPECT_EQ(first.finer[1].step, 0.00025);
+  EXPECT_DOUBLE_EQ(first.check_seconds, 2 * 1.5);
+  // not a new best: window_step_checks re-runs only
+  const WindowResult second = a.run_window(genes, 1, 20, 1);
+  EXPECT_EQ(second.finer.size(), 1u);
+  // the injected artifact: a distance that moves at all with the step fails, and earns nothing
+  s.locomotion.half_step_tolerance = 0;
+  MovingGroup b(s, g);
+  const WindowResult strict = b.run_window(genes, 1, 20, 1);
+  EXPECT_EQ(strict.distance, first.distance) << "the same motion as group a's first window";
+  EXPECT_EQ(strict.verdict.rfind("step-dependent: ", 0), 0u) << strict.verdict;
+  EXPECT_EQ(strict.reward, 0);
+}
+
+TEST(Learn, ALearnerNeverKeepsAWindowThatACheckRejected) {
+  Scenario s = short_scenario();
+  s.locomotion.max_depth = 0;  // every window fails the penetration check
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  for (LearnMethod m : {LearnMethod::spsa, LearnMethod::random}) {
+    const fs::path d = fresh(std::string("rejected_") + to_string(m));
+    const LearnResult r = run_learning(s, g, kGroup, short_settings(m), 6, d, false);
+    EXPECT_EQ(r.best, 0);
+    EXPECT_TRUE(r.best_genes.empty());
+    EXPECT_FALSE(fs::exists(d / "best.json")) << "no honest window, no best";
+    std::istringstream log(slurp(d / "log.csv"));
+    std::string line;
+    std::getline(log, line);
+    int rows = 0;
+    while (std::getline(log, line)) {
+      ++rows;
+      EXPECT_NE(line.find(",0.000000,0.000000,"), std::string::npos) << line;  // reward and best are 0
+      EXPECT_NE(line.find("\"penetration: "), std::string::npos) << line;
+    }
+    EXPECT_EQ(rows, 4) << "0.5 s settle, then 1.5 s per window until 6 s";
+  }
+}
+
+TEST(Learn, AGroupContinuedFromItsSnapshotMovesBitForBitAsTheOriginal) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  std::vector<double> genes(24, 0.4);
+  MovingGroup a(s, g);
+  a.run_window(genes, 1, 20, 1);
+  MovingGroup b(s, g, a.snapshot());
+  genes[4] = 0.9;
+  const WindowResult ra = a.run_window(genes, 1, 20, 1), rb = b.run_window(genes, 1, 20, 1);
+  EXPECT_EQ(ra.distance, rb.distance);
+  EXPECT_EQ(ra.measures.max_rise, rb.measures.max_rise);
+  EXPECT_EQ(a.world().centre_of_mass()[0], b.world().centre_of_mass()[0]);
+}
+
+TEST(Learn, SettingsOutsideTheirRangesAreNamed) {
+  LearnSettings ls;
+  EXPECT_EQ(ls.problem(), "");
+  ls.window = 0;
+  EXPECT_EQ(ls.problem().rfind("window:", 0), 0u);
+  ls = {};
+  ls.perturbation = 0.7;
+  EXPECT_EQ(ls.problem().rfind("perturbation:", 0), 0u);
+  EXPECT_THROW(parse_learn_method("powell"), std::invalid_argument);
+  EXPECT_EQ(parse_learn_method("random"), LearnMethod::random);
+}
