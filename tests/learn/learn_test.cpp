@@ -40,6 +40,17 @@ fs::path fresh(const std::string& name) {
   fs::remove_all(d);
   return d;
 }
+// the window of `genes` on a fresh group under `s`, where an injected bound makes a check fire: the same motion as
+// the honest run that covered `honest_distance`, the verdict starting with `verdict`, and no reward
+void expect_injected_artifact_earns_nothing(const Scenario& s, const WorldState& g, const std::vector<double>& genes,
+                                            double window, int step_checks, double honest_distance,
+                                            const std::string& verdict) {
+  MovingGroup injected(s, g);
+  const WindowResult bad = injected.run_window(genes, window, 20, step_checks);
+  EXPECT_EQ(bad.distance, honest_distance) << "the bound changes the verdict, not the physics";
+  EXPECT_EQ(bad.verdict.rfind(verdict, 0), 0u) << bad.verdict;
+  EXPECT_EQ(bad.reward, 0);
+}
 }  // namespace
 
 TEST(Learn, TheSameSeedWritesTheSameLogAndGenomes) {
@@ -121,11 +132,7 @@ TEST(Learn, AWindowInWhichACheckFiresEarnsNothing) {
   EXPECT_DOUBLE_EQ(ok.reward, ok.distance * 20 / 2);
   // the same window with the penetration bound below any contact: the injected artifact, same motion, no reward
   s.locomotion.max_depth = 0;
-  MovingGroup injected(s, g);
-  const WindowResult bad = injected.run_window(wave, 2, 20, 0);
-  EXPECT_EQ(bad.distance, ok.distance) << "the bound changes the verdict, not the physics";
-  EXPECT_EQ(bad.verdict.rfind("penetration: ", 0), 0u) << bad.verdict;
-  EXPECT_EQ(bad.reward, 0);
+  expect_injected_artifact_earns_nothing(s, g, wave, 2, 0, ok.distance, "penetration: ");
   // a real artifact: every pitch joint slammed through its range in phase 6 times a second lifts the group
   Scenario fast = short_scenario();
   fast.locomotion.frequency = 6;
@@ -160,11 +167,7 @@ TEST(Learn, EveryWindowIsRunAgainAtFinerStepsAndANewBestAtAsManyAsOffLine) {
   EXPECT_EQ(second.finer.size(), 1u);
   // the injected artifact: a distance that moves at all with the step fails, and earns nothing
   s.locomotion.half_step_tolerance = 0;
-  MovingGroup b(s, g);
-  const WindowResult strict = b.run_window(genes, 1, 20, 1);
-  EXPECT_EQ(strict.distance, first.distance) << "the same motion as group a's first window";
-  EXPECT_EQ(strict.verdict.rfind("step-dependent: ", 0), 0u) << strict.verdict;
-  EXPECT_EQ(strict.reward, 0);
+  expect_injected_artifact_earns_nothing(s, g, genes, 1, 1, first.distance, "step-dependent: ");
 }
 
 TEST(Learn, ALearnerNeverKeepsAWindowThatACheckRejected) {
