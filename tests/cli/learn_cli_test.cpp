@@ -2,7 +2,11 @@
 // bad input refused with exit code 2 and nothing written.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
 #include <filesystem>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_run.hpp"
@@ -68,4 +72,28 @@ TEST(LearnCli, BadInputIsRefusedWithCode2AndNothingWritten) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/group.json"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(LearnCli, AProcessKilledMidRunResumesToTheFilesOfAnUnbrokenRun) {
+  const std::string args = " --group " + kGroup + " --time 15s --seed 4 --method random" + kShort;
+  const fs::path whole = scratch("whole"), cut = scratch("cut");
+  ASSERT_EQ(run_cli("learn" + args + " --out " + whole.string()).code, 0);
+  std::vector<std::string> argv{MODLOCO_CLI, "learn", "--group", kGroup, "--time", "15s", "--seed", "4", "--method",
+                                "random", "--set", "locomotion.settle=0.5", "--set", "locomotion.transition=0.5",
+                                "--set", "locomotion.eval_time=2", "--window", "1", "--out", cut.string()};
+  const pid_t pid = modloco::test::spawn_logged(argv, cut.parent_path() / "cut.log");
+  ASSERT_GT(pid, 0);
+  // SIGKILL once the checkpoint of a window exists: anywhere in the next window, or while writing its files
+  bool killed = false;
+  for (int i = 0; i < 60000 && !killed; ++i) {
+    if (fs::exists(cut / "checkpoint")) killed = ::kill(pid, SIGKILL) == 0;
+    if (!killed) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const int code = modloco::test::wait_exit_code(pid);
+  ASSERT_TRUE(killed);
+  ASSERT_EQ(code, 128 + SIGKILL) << "the run ended before the kill";
+  const auto resumed = run_cli("learn" + args + " --out " + cut.string() + " --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  for (const char* f : {"log.csv", "final.json", "checkpoint"})
+    EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
 }
