@@ -23,7 +23,8 @@ namespace {
 using nlohmann::json;
 constexpr const char* kCheckpointFormat = "modloco-learn-checkpoint";
 constexpr int kCheckpointVersion = 1;
-constexpr const char* kLogHeader = "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict\n";
+constexpr const char* kLogHeader =
+    "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict\n";
 
 // harmonic genes come in threes per oscillator (amplitude, phase, offset: decode); the phase is a circle
 bool is_phase(std::size_t gene) { return gene % 3 == 1; }
@@ -85,10 +86,12 @@ struct LearnerState {
   json to_json() const {
     json m = json::array();
     for (const Rng& r : module_rngs) m.push_back(rng_json(r));
-    return {{"theta", theta}, {"theta_reward", theta_reward}, {"iteration", iteration}, {"minus_next", minus_next},
-            {"delta", delta}, {"plus_reward", plus_reward},   {"plus", plus},           {"rng", rng_json(rng)},
-            {"module_rngs", m}, {"windows", windows},         {"spent", spent}, {"check_seconds", check_seconds}, {"best", best},
-            {"best_genes", best_genes}, {"best_time", best_time}, {"log_rows", log_rows}};
+    return {{"theta", theta},         {"theta_reward", theta_reward},   {"iteration", iteration},
+            {"minus_next", minus_next}, {"delta", delta},                 {"plus_reward", plus_reward},
+            {"plus", plus},           {"rng", rng_json(rng)},           {"module_rngs", m},
+            {"windows", windows},     {"spent", spent},                 {"check_seconds", check_seconds},
+            {"best", best},           {"best_genes", best_genes},       {"best_time", best_time},
+            {"log_rows", log_rows}};
   }
   void from_json(const json& j) {
     theta = j.at("theta").get<std::vector<double>>();
@@ -251,7 +254,8 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
   if (resume && !std::filesystem::exists(checkpoint))
     throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
   if (!resume && std::filesystem::exists(checkpoint))
-    throw OutputDirError(dir.string() + " already holds a checkpoint: resume it with --resume, or choose another folder");
+    throw OutputDirError(dir.string() +
+                         " already holds a checkpoint: resume it with --resume, or choose another folder");
 
   const Wiring wiring = wire_group(static_cast<int>(group.modules.size()), group.docks);
   const Learner learner(ls, genome_blocks(wiring, Encoding::harmonic));
@@ -326,9 +330,10 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       st.best_time = st.spent;
     }
     const double moved = learner.learn(st, r.reward);
-    append_row(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) + "," + probe + "," + fmt(r.reward) + "," +
-                        fmt(st.best) + "," + fmt(r.distance) + "," + fmt(mean_amplitude(s, group, st.candidate)) +
-                        "," + fmt(moved) + "," + csv_quoted(r.verdict) + "\n");
+    append_row(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) + "," +
+                        probe + "," + fmt(r.reward) + "," + fmt(st.best) + "," + fmt(r.distance) + "," +
+                        fmt(mean_amplitude(s, group, st.candidate)) + "," + fmt(moved) + "," + csv_quoted(r.verdict) +
+                        "\n");
     ++st.log_rows;
     if (better)
       write_file_atomic(dir / "best.json",

@@ -41,7 +41,8 @@ void HonestyMeter::observe(const World& w, Evaluation& ev) {
   ev.max_airborne = std::max(ev.max_airborne, airborne);
   ev.max_depth = std::max(ev.max_depth, w.contact_stats().max_depth);
   for (int m = 0; m < w.module_count(); ++m)
-    for (int a = 0; a < 2; ++a) ev.max_joint_excess = std::max(ev.max_joint_excess, std::abs(w.joint_angle(m, a)) - limit);
+    for (int a = 0; a < 2; ++a)
+      ev.max_joint_excess = std::max(ev.max_joint_excess, std::abs(w.joint_angle(m, a)) - limit);
   for (const Dock& d : w.docks()) {
     // where b's part is in a's part frame, against where it was when the dock formed
     const Pose pa = w.body(d.a.module, face_geometry(s.module, d.a.face).part).pose;
@@ -54,7 +55,8 @@ void HonestyMeter::observe(const World& w, Evaluation& ev) {
 std::string honesty_verdict(const Evaluation& ev, const LocomotionParams& L) {
   char buf[400];
   if (ev.max_rise > L.max_rise) {
-    std::snprintf(buf, sizeof buf, "airborne: centre of mass rose %.3f m (locomotion.max_rise %.3f)", ev.max_rise, L.max_rise);
+    std::snprintf(buf, sizeof buf, "airborne: centre of mass rose %.3f m (locomotion.max_rise %.3f)", ev.max_rise,
+                  L.max_rise);
   } else if (ev.max_vertical_speed > L.max_vertical_speed) {
     std::snprintf(buf, sizeof buf, "bouncing: vertical speed %.3f m/s (locomotion.max_vertical_speed %.3f)",
                   ev.max_vertical_speed, L.max_vertical_speed);
@@ -62,7 +64,8 @@ std::string honesty_verdict(const Evaluation& ev, const LocomotionParams& L) {
     std::snprintf(buf, sizeof buf, "airborne: no box on the ground for %.3f s (locomotion.max_airborne %.3f)",
                   ev.max_airborne, L.max_airborne);
   } else if (ev.max_depth > L.max_depth) {
-    std::snprintf(buf, sizeof buf, "penetration: contact %.4f m deep (locomotion.max_depth %.4f)", ev.max_depth, L.max_depth);
+    std::snprintf(buf, sizeof buf, "penetration: contact %.4f m deep (locomotion.max_depth %.4f)", ev.max_depth,
+                  L.max_depth);
   } else if (ev.max_joint_excess > L.max_joint_excess) {
     std::snprintf(buf, sizeof buf, "joint limit: passed by %.3f rad (locomotion.max_joint_excess %.3f)",
                   ev.max_joint_excess, L.max_joint_excess);
