@@ -129,7 +129,7 @@ int encounters(const Scenario& s, long first, long count, bool trace, int group)
       w.set_mode(m, Mode::external);
       w.set_passive(m, false);
     }
-    const double dt = w.scenario().world.step;
+    const double dt = w.model().step;
     double first_touch = -1, last_touch = -1, dock_time = -1;
     while (w.time() < kMaxTime - dt / 2 && !w.exploded()) {
       const DockingStats before = w.docking_stats();
@@ -163,7 +163,7 @@ int encounters(const Scenario& s, long first, long count, bool trace, int group)
     const json row = {{"model", s.world.model},
                       {"sets", g_sets},
                       {"encounter", e},
-                      {"step", w.scenario().world.step},
+                      {"step", w.model().step},
                       {"touched", first_touch >= 0},
                       {"docked", dock_time >= 0},
                       {"dock_after", dock_time >= 0 ? dock_time - first_touch : -1.0},
@@ -207,7 +207,7 @@ int windows(const Scenario& base, const std::string& setting, const std::vector<
   Tally ref_total;
   std::vector<Tally> alt_total(alts.size());
   std::vector<double> alt_step;  // the step each alternative takes (the fast model's own, with quickstep)
-  for (const Alt& a : alts) alt_step.push_back(World(a.scenario).scenario().world.step);
+  for (const Alt& a : alts) alt_step.push_back(World(a.scenario).model().step);
   long windows_done = 0;
   while (world->time() < time - 1e-9 && !world->exploded()) {
     // a no-op at a multiple of the interval, where step() has just done it; at the start it would change the
@@ -299,7 +299,7 @@ int still_chain(const Scenario& s, int chain, double time, double yaw) {
     w.set_mode(m, Mode::external);
     w.set_passive(m, false);
   }
-  const double dt = w.scenario().world.step;
+  const double dt = w.model().step;
   std::vector<BodyState> from;
   while (w.time() < time - dt / 2 && !w.exploded()) {
     w.step();
@@ -349,7 +349,7 @@ int turning(const Scenario& s, double time) {
     const double left = kMean - diff / 2, right = kMean + diff / 2;  // right faster: turns left (+yaw)
     w.set_wheel_speed(0, 0, left / mp.wheel_radius);
     w.set_wheel_speed(0, 1, right / mp.wheel_radius);
-    const double dt = w.scenario().world.step;
+    const double dt = w.model().step;
     bool started = false;
     double yaw = 0, last = 0, path = 0;
     Vec3 prev{0, 0, 0};
@@ -449,7 +449,7 @@ int main(int argc, char** argv) {
   const std::clock_t c0 = std::clock();
   auto world = make_assembly_world(s);
   const int n = world->module_count();
-  const double dt = world->scenario().world.step;
+  const double dt = world->model().step;
   const auto per_second = static_cast<std::uint64_t>(std::llround(1.0 / dt));
 
   std::vector<int> group = group_ids(n, world->docks());

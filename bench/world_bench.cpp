@@ -46,6 +46,7 @@ struct Bare {
   dSpaceID space, env;
   dJointGroupID contacts = dJointGroupCreate(0);
   const Scenario* sc;
+  const Model* model;
   std::vector<dContact> buf;
   std::map<dGeomID, double>
       surface;  // fast model: wheel geom -> surface speed, as it was when the loop began
@@ -54,8 +55,9 @@ struct Bare {
       : world(detail::WorldAccess::ode_world(w)),
         space(detail::WorldAccess::ode_space(w)),
         env(detail::WorldAccess::env_space(w)),
-        sc(&w.scenario()) {
-    buf.resize(static_cast<std::size_t>(sc->world.max_contacts));
+        sc(&w.scenario()),
+        model(&w.model()) {
+    buf.resize(static_cast<std::size_t>(model->max_contacts));
     for (int i = 0; i < dSpaceGetNumGeoms(space); ++i) {
       dGeomID g = dSpaceGetGeom(space, i);
       if (dGeomGetClass(g) == dSphereClass) surface[g] = detail::WorldAccess::wheel_surface_speed(w, g);
@@ -97,10 +99,10 @@ struct Bare {
     dSpaceCollide(space, this, &Bare::near);
     if (env)
       dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(env), this, &Bare::near);
-    if (sc->world.solver == "step")
-      dWorldStep(world, sc->world.step);
+    if (model->solver == Solver::step)
+      dWorldStep(world, model->step);
     else
-      dWorldQuickStep(world, sc->world.step);
+      dWorldQuickStep(world, model->step);
     dJointGroupEmpty(contacts);
   }
 };
@@ -186,7 +188,7 @@ void counters(benchmark::State& state, World& w) {
   state.counters["steps_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["bodies"] = w.body_count();
-  state.counters["step_ms"] = 1e3 * w.scenario().world.step;
+  state.counters["step_ms"] = 1e3 * w.model().step;
 }
 
 void run_modloco(benchmark::State& state, Factory make, const std::string& model) {

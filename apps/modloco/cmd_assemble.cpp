@@ -48,8 +48,7 @@ int run(const AssembleOptions& o) {
     }
     // a world's clock is its steps at the step that took them: continued at another step (another world.step,
     // or the fast model's own) it would start from another time, or not run at all
-    const double step =
-        s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
+    const double step = effective_step(s.world);
     if (std::abs(static_cast<double>(st.steps) * step - st.time) > 1e-9 * std::max(1.0, st.time)) {
       std::cerr << "modloco: " << o.load << ": steps: " << st.steps << " steps of " << step << " s are not its time "
                 << st.time << " s: it was made with another time step or physics model (world.step, "

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "modloco/dock_graph.hpp"
+#include "modloco/model.hpp"
 #include "modloco/module.hpp"
 #include "modloco/params.hpp"
 #include "modloco/types.hpp"
@@ -81,7 +82,7 @@ struct Overlap {
 
 class World {
  public:
-  /// an empty arena; keeps a copy of the scenario
+  /// an empty arena, running the scenario compiled (compile_model); throws std::invalid_argument as it does
   explicit World(const Scenario& s);
   /// a world restored from a state (see io/world_file.hpp); the state must already be validated
   World(const Scenario& s, const WorldState& state);
@@ -158,7 +159,10 @@ class World {
   void canonicalise();
   /// everything needed to continue the run elsewhere
   WorldState state() const;
+  /// the scenario as given; the step, solver and contact constants the world actually runs are in model()
   const Scenario& scenario() const;
+  /// the compiled scenario: effective step (s), solver, contact constants
+  const Model& model() const;
 
  private:
   friend struct detail::WorldAccess;

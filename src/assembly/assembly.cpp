@@ -79,11 +79,12 @@ AssemblyRun run_assembly(World& world, double until, const std::function<void(do
                          const std::function<void(const World&)>& on_step) {
   AssemblyRun run;
   const Scenario& s = world.scenario();
+  const double step = world.model().step;
   const int n = world.module_count();
   const double t0 = world.time();
-  const auto per_sample = static_cast<std::uint64_t>(std::llround(s.assembly.sample_interval / s.world.step));
+  const auto per_sample = static_cast<std::uint64_t>(std::llround(s.assembly.sample_interval / step));
   run.series.push_back({world.time(), assembly_metrics(n, world.docks())});
-  const auto end_step = static_cast<std::uint64_t>(std::llround(until / s.world.step));
+  const auto end_step = static_cast<std::uint64_t>(std::llround(until / step));
   while (world.steps() < end_step && !world.exploded()) {
     const std::uint64_t next = std::min(end_step, (world.steps() / per_sample + 1) * per_sample);
     if (on_step) {
@@ -93,7 +94,7 @@ AssemblyRun run_assembly(World& world, double until, const std::function<void(do
         on_step(world);
       }
     } else {
-      world.advance_to(static_cast<double>(next) * s.world.step);
+      world.advance_to(static_cast<double>(next) * step);
     }
     if (world.steps() % per_sample == 0 || world.steps() == end_step)
       run.series.push_back({world.time(), assembly_metrics(n, world.docks())});

@@ -8,6 +8,7 @@
 #include "experiment/param_registry.hpp"
 #include "experiment/toml_guard.hpp"
 #include "modloco/config.hpp"
+#include "modloco/model.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/types.hpp"
 
@@ -403,9 +404,8 @@ void validate(const Scenario& s) {
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
-  // the fast model with quickstep steps at world.fast_step instead (physics/world.cpp effective_scenario)
-  const double step = s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
-  const char* step_key = step == s.world.step ? "world.step" : "world.fast_step";
+  const double step = effective_step(s.world);
+  const char* step_key = effective_step_key(s.world);
   if (s.wander.period < step)
     throw ConfigError(src, 0, "wander.period",
                       std::string("shorter than ") + step_key + " (" + detail::format_double(step) + " s)");

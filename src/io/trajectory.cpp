@@ -515,9 +515,9 @@ void Recorder::begin(const World& w, std::string name, std::vector<int> ids) {
   seg.shape = module_shape(sc.module);
   seg.arena_radius = sc.world.arena_radius;
   seg.wall_height = sc.world.wall_height;
-  seg.step = sc.world.step;
+  seg.step = w.model().step;
   seg.steps_per_frame = static_cast<std::uint32_t>(
-      std::max<long long>(1, std::llround(1 / (traj_.settings.fps * sc.world.step))));
+      std::max<long long>(1, std::llround(1 / (traj_.settings.fps * seg.step))));
   const WorldState st = w.state();
   for (int i = 0; i < n; ++i) seg.modules.push_back({ids[i], st.modules[i].legs});
   traj_.segments.push_back(std::move(seg));

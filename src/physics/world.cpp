@@ -115,39 +115,11 @@ struct Candidate {
 
 }  // namespace
 
-// ODE's ERP and CFM act per step: a contact with (erp, cfm) at step h is a spring kp = erp / (h cfm) and a damper
-// kd = (1 - erp) / cfm. The (erp, cfm) that give the same spring and damper at step h2 (docs/performance.md, "Why
-// the fast model docked more"); a rigid contact (cfm 0) is left as it is.
-static std::pair<double, double> same_spring_at(double erp, double cfm, double h, double h2) {
-  if (cfm <= 0 || h == h2) return {erp, cfm};
-  const double kp = erp / (h * cfm), kd = (1 - erp) / cfm;
-  return {h2 * kp / (h2 * kp + kd), 1 / (h2 * kp + kd)};
-}
-
-// the scenario a world runs: the fast model with quickstep takes its own solver, step and iteration count
-// (docs/model.md)
-static Scenario effective_scenario(const Scenario& s) {
-  if (const auto [key, message] = world_choice_problem(s.world); !key.empty())
-    throw std::invalid_argument(key + ": " + message);
-  Scenario e = s;
-  if (s.world.model == "fast") {
-    if (s.world.solver == "quickstep") {  // the wandering phase: the fast model's own solver, at its own step
-      e.world.step = s.world.fast_step;
-      e.world.solver = s.world.fast_solver;
-      e.world.iterations = s.world.fast_iterations;
-    }
-    e.world.max_contacts = s.world.fast_max_contacts;
-    if (e.wander.period < e.world.step || e.assembly.sample_interval < e.world.step)
-      throw std::invalid_argument("world.fast_step: longer than wander.period or assembly.sample_interval");
-  }
-  return e;
-}
-
 struct World::Impl {
-  Scenario sc;
-  bool fast = false;         // world.model == "fast"
-  bool driven = false;       // fast model, world.fast_wheels not "bodies": no wheel bodies, driven wheel contacts
-  double box_erp = 0, box_cfm = 0;  // ERP and CFM of contacts between two modules' boxes
+  const Model model;
+  const Scenario& sc = model.scenario;  // as given: the effective step, solver and contacts are model's
+  const bool fast = model.fast;
+  const bool driven = model.driven;     // fast model without wheel bodies: driven wheel contacts
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
@@ -176,13 +148,8 @@ struct World::Impl {
   // quaternions exactly as handed to dBodySetQuaternion (which normalises them) by canonicalise() or by loading,
   // reported by state() until the next change so that a saved state loads back to the same bits
   std::map<dBodyID, Quat> given_q;
-  std::uint64_t canonical_steps = 0;  // world.canonical_interval in steps (0: never)
 
-  explicit Impl(const Scenario& s)
-      : sc(effective_scenario(s)), fast(sc.world.model == "fast"), driven(fast && sc.world.fast_wheels != "bodies") {
-    std::tie(box_erp, box_cfm) = std::pair{sc.world.contact_erp, sc.world.contact_cfm};
-    if (fast && sc.world.fast_box_contacts_scaled)
-      std::tie(box_erp, box_cfm) = same_spring_at(s.world.contact_erp, s.world.contact_cfm, s.world.step, sc.world.step);
+  explicit Impl(const Scenario& s) : model(compile_model(s)) {
     ode_init_once();
     world = dWorldCreate();
     space = dHashSpaceCreate(nullptr);
@@ -191,10 +158,9 @@ struct World::Impl {
     dWorldSetGravity(world, 0, 0, -sc.world.gravity);
     dWorldSetERP(world, sc.world.erp);
     dWorldSetCFM(world, sc.world.cfm);
-    dWorldSetQuickStepNumIterations(world, sc.world.iterations);
+    dWorldSetQuickStepNumIterations(world, model.iterations);
     dWorldSetAutoDisableFlag(world, 0);
-    contact_buf.resize(static_cast<std::size_t>(sc.world.max_contacts));
-    canonical_steps = static_cast<std::uint64_t>(std::llround(sc.world.canonical_interval / sc.world.step));
+    contact_buf.resize(static_cast<std::size_t>(model.max_contacts));
     build_arena();
   }
 
@@ -291,7 +257,7 @@ struct World::Impl {
       // the wheels as spheres (or, world.fast_wheels "cylinders", the wheels' cylinders) fixed to the long
       // part, touching the ground where the wheels would; their contacts carry the wheel speed (collide())
       const Pose lp = canonical(Part::long_part, legs);
-      const bool cylinders = sc.world.fast_wheels == "cylinders";
+      const bool cylinders = model.fast_wheels == FastWheels::cylinders;
       for (int w = 2; w < 4; ++w) {
         const Part p = static_cast<Part>(w);
         dGeomID g = cylinders ? dCreateCylinder(space, m.wheel_radius, m.wheel_width)
@@ -378,7 +344,7 @@ struct World::Impl {
   void control(ModuleBodies& mb) {
     ModuleState& s = mb.st;
     const ModuleParams& m = sc.module;
-    const double dt = sc.world.step;
+    const double dt = model.step;
     s.mode_time += dt;
     if (s.mode == Mode::switching && s.mode_time >= sc.dock.switch_time) {
       // docked and braked: hold the joints where they are, from now on under external control
@@ -481,7 +447,7 @@ struct World::Impl {
       Overlap best;
       std::vector<dContactGeom> buf;
     } p;
-    p.buf.resize(static_cast<std::size_t>(std::max(8, sc.world.max_contacts)));
+    p.buf.resize(static_cast<std::size_t>(std::max(8, model.max_contacts)));
     auto cb = [](void* data, dGeomID a, dGeomID b) {
       auto& q = *static_cast<Probe*>(data);
       if (!may_touch(a, b)) return;
@@ -527,8 +493,8 @@ struct World::Impl {
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
       c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
       // two modules' boxes: the contact that decides docking, kept as stiff as the reference's (box_erp/cfm)
-      c.surface.soft_erp = env || wheel ? sc.world.contact_erp : box_erp;
-      c.surface.soft_cfm = env || wheel ? sc.world.contact_cfm : box_cfm;
+      c.surface.soft_erp = env || wheel ? sc.world.contact_erp : model.box_erp;
+      c.surface.soft_cfm = env || wheel ? sc.world.contact_cfm : model.box_cfm;
       if (drive) {
         // in the friction directions ODE picks itself (dPlaneSpace, as for the reference's wheel contacts), so
         // the friction pyramid lies as it does there
@@ -725,12 +691,12 @@ struct World::Impl {
     process_candidates();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
-    if (sc.world.solver == "step") {
-      const bool retry = sc.world.step_fallback == "quickstep";
+    if (model.solver == Solver::step) {
+      const bool retry = model.step_fallback == StepFallback::quickstep;
       if (retry) save_bodies();
       {
         CountOdeMessages count(&contact_stats.solver_messages);
-        dWorldStep(world, sc.world.step);
+        dWorldStep(world, model.step);
       }
       if (retry && contact_stats.solver_messages > 0) {
         // ODE's exact solver (Dantzig's LCP) gave up on this step and its result is not to be trusted (it once
@@ -738,20 +704,20 @@ struct World::Impl {
         // still in place: redo it from its start with the iterative solver, which always returns an answer.
         restore_bodies();
         CountOdeMessages count(&contact_stats.solver_messages);
-        dWorldQuickStep(world, sc.world.step);
+        dWorldQuickStep(world, model.step);
         ++solver_fallbacks;
       }
     } else {
       CountOdeMessages count(&contact_stats.solver_messages);
-      dWorldQuickStep(world, sc.world.step);
+      dWorldQuickStep(world, model.step);
     }
     solver_messages += static_cast<std::uint64_t>(contact_stats.solver_messages);
     ode_seed = dRandGetSeed();
     dJointGroupEmpty(contacts);
     ++steps;
-    time = static_cast<double>(steps) * sc.world.step;
+    time = static_cast<double>(steps) * model.step;
     check_explosion();
-    if (canonical_steps > 0 && steps % canonical_steps == 0 && !exploded) canonicalise();
+    if (model.canonical_steps > 0 && steps % model.canonical_steps == 0 && !exploded) canonicalise();
   }
 
   void canonicalise();
@@ -865,7 +831,7 @@ void World::step() { impl_->step(); }
 
 void World::advance_to(double t) {
   // compare in whole steps so that repeated calls land on the same step counts
-  const auto target = static_cast<std::uint64_t>(std::llround(t / impl_->sc.world.step));
+  const auto target = static_cast<std::uint64_t>(std::llround(t / impl_->model.step));
   while (impl_->steps < target && !impl_->exploded) impl_->step();
 }
 
@@ -966,6 +932,7 @@ const DockingStats& World::docking_stats() const { return impl_->stats; }
 bool World::exploded() const { return impl_->exploded; }
 const std::string& World::explosion() const { return impl_->explosion; }
 const Scenario& World::scenario() const { return impl_->sc; }
+const Model& World::model() const { return impl_->model; }
 
 void World::canonicalise() { impl_->canonicalise(); }
 

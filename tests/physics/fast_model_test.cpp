@@ -50,17 +50,17 @@ TEST(FastModel, WanderingRunsTheFastSolverAtTheFastStepAndTheExactSolverKeepsWor
   for (const char* solver : {"step", "quickstep"}) {
     s.world.fast_solver = solver;
     World w(s);
-    EXPECT_EQ(w.scenario().world.solver, solver);
-    EXPECT_EQ(w.scenario().world.step, s.world.fast_step);
-    EXPECT_EQ(w.scenario().world.iterations, s.world.fast_iterations);
+    EXPECT_EQ(w.model().solver, std::string(solver) == "step" ? Solver::step : Solver::quickstep);
+    EXPECT_EQ(w.model().step, s.world.fast_step);
+    EXPECT_EQ(w.model().iterations, s.world.fast_iterations);
     w.add_module(0, 0, 0, true);
     w.advance_to(0.1);
     EXPECT_EQ(w.steps(), static_cast<std::uint64_t>(std::llround(0.1 / s.world.fast_step)));
   }
   s.world.solver = "step";  // locomotion: its oscillators run at world.step, and so does the world
   World w(s);
-  EXPECT_EQ(w.scenario().world.step, s.world.step);
-  EXPECT_EQ(w.scenario().world.solver, "step");
+  EXPECT_EQ(w.model().step, s.world.step);
+  EXPECT_EQ(w.model().solver, Solver::step);
   s.world.solver = "quickstep";
   s.world.fast_solver = "exact";
   EXPECT_THROW(World bad(s), std::invalid_argument);

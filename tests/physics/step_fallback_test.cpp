@@ -42,7 +42,7 @@ TEST(StepFallback, AFailedExactStepIsRedoneWithQuickstepInsteadOfExploding) {
   const WorldState st = load_world_file(kFailure);
   {  // the failure itself, kept: the file's next step still makes the exact solver fail, and the world explodes
     World w(failing_setting("none"), st);
-    ASSERT_EQ(w.scenario().world.solver, "step");
+    ASSERT_EQ(w.model().solver, Solver::step);
     ASSERT_LT(fastest_body(w), 0.1);
     w.step();
     ASSERT_GT(w.solver_messages(), 0u) << "the file no longer makes the exact solver fail: it tests nothing";
