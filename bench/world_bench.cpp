@@ -34,7 +34,7 @@
 #include "modloco/optim/gait_problem.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/world.hpp"
-#include "physics/world_access.hpp"
+#include "engine/ode/world_access.hpp"
 
 using namespace modloco;
 

@@ -1,6 +1,6 @@
 #pragma once
 /// A physical world of modules in a circular arena: the seed's World and Module classes (§5.1, §5.5).
-/// The physics engine (ODE) stays behind this header.
+/// The physics engine stays behind this header (src/engine: the seam; src/engine/ode: the ODE backend).
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "modloco/controller.hpp"
 #include "modloco/dock_graph.hpp"
 #include "modloco/model.hpp"
 #include "modloco/module.hpp"
@@ -17,9 +18,12 @@
 
 namespace modloco {
 
+class Engine;  // the physics backend behind a World (src/engine); not part of the public interface
+class World;
 namespace detail {
-struct WorldAccess;  // the engine handles, for benchmarks that compare with a bare ODE loop (src/physics)
-}
+struct WorldAccess;  // the engine handles, for benchmarks that compare with a bare ODE loop (src/engine/ode)
+const Engine& engine_of(const World& w);
+}  // namespace detail
 
 /// pose and velocities of one rigid body
 struct BodyState {
@@ -125,6 +129,10 @@ class World {
   void set_passive(int m, bool passive);
   /// wheel speed (rad/s) in mode 2; `wheel` 0 is left (+y), 1 right
   void set_wheel_speed(int m, int wheel, double speed);
+  /// drive module m with `c` (shared: one controller may drive several modules) while it is in mode 2, external
+  /// control; its commands replace the setters' above and stay in force like theirs. nullptr: the setters alone.
+  /// docs/sensors.md
+  void set_controller(int m, std::shared_ptr<Controller> c);
   /// the speed the wheel motor is currently driven at (rad/s), whatever the mode
   double wheel_command(int m, int wheel) const;
 
@@ -166,6 +174,8 @@ class World {
 
  private:
   friend struct detail::WorldAccess;
+  friend class Observation;
+  friend const Engine& detail::engine_of(const World& w);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
