@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "modloco/cpg/network.hpp"
+#include "locomotion/cpg_settings.hpp"
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/locomotion.hpp"
 
@@ -135,16 +136,10 @@ class Drive {
  public:
   Drive(const Scenario& s, const Wiring& w, const Gait& g, double step) : gait_(g), step_(step) {
     if (g.encoding == Encoding::harmonic) return;
-    cpg::NetworkSettings ns;
-    ns.step = step;
-    ns.abs_tol = s.cpg.abs_tol;
-    ns.rel_tol = s.cpg.rel_tol;
-    ns.amplitude_floor = s.cpg.amplitude_floor;
-    ns.max_amplitude = s.cpg.max_amplitude;
-    ns.amplitude_control = s.cpg.amplitude_control;
-    net_.emplace(ns);
+    const LocomotionCpg c = locomotion_cpg(s.cpg, step);
+    net_.emplace(c.network);
     for (const OscGene& o : g.osc) {
-      const auto p = cpg::OscillatorParams::from(g.frequency, std::sqrt(o.energy), s.cpg.alpha, o.x_ref);
+      const auto p = cpg::OscillatorParams::from(g.frequency, std::sqrt(o.energy), c.alpha, o.x_ref);
       net_->add_oscillator(p, o.x_ref + s.locomotion.init_offset * std::sqrt(o.energy), 0);
     }
     if (g.encoding == Encoding::network) {
@@ -153,17 +148,10 @@ class Drive {
           net_->add_link(i, static_cast<std::size_t>(w.neighbours[i][j]), cpg::LinkType::forward,
                          g.coupling[i][j].first, g.coupling[i][j].second);
     } else {
-      cpg::AdaptParams ap;
-      ap.eta = s.cpg.eta;
-      ap.interval = s.cpg.interval;
-      ap.momentum = s.cpg.momentum;
-      ap.epoch_updating = s.cpg.epoch_updating;
-      ap.epoch = s.cpg.epoch;
-      ap.amplitude_gain = s.cpg.amplitude_gain;
-      const cpg::LinkType type = cpg::parse_link_type(s.cpg.link_type);
+      const cpg::LinkType type = cpg::parse_link_type(c.link_type);
       for (std::size_t k = 0; k < w.pairs.size(); ++k)
         net_->add_adaptive_link(static_cast<std::size_t>(w.pairs[k].first),
-                                static_cast<std::size_t>(w.pairs[k].second), g.phase_target[k], type, ap);
+                                static_cast<std::size_t>(w.pairs[k].second), g.phase_target[k], type, c.adapt);
     }
   }
 
