@@ -1,0 +1,83 @@
+// The compiled model: the effective step and the derived constants worked out in one place (issue 17).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "modloco/model.hpp"
+
+namespace modloco {
+namespace {
+
+TEST(Model, TheFastModelOnQuickstepTakesItsOwnStepSolverAndIterations) {
+  Scenario s;
+  s.world.model = "fast";
+  s.world.fast_step = 0.01;
+  s.world.fast_solver = "quickstep";
+  s.world.fast_iterations = 7;
+  s.world.fast_max_contacts = 3;
+  const Model m = compile_model(s);
+  EXPECT_TRUE(m.fast);
+  EXPECT_TRUE(m.driven);
+  EXPECT_EQ(m.step, 0.01);
+  EXPECT_EQ(m.solver, Solver::quickstep);
+  EXPECT_EQ(m.iterations, 7);
+  EXPECT_EQ(m.max_contacts, 3);
+  EXPECT_EQ(m.canonical_steps, 100u);
+  EXPECT_EQ(effective_step(s.world), 0.01);
+  EXPECT_STREQ(effective_step_key(s.world), "world.fast_step");
+  // the scenario is kept as given, not rewritten
+  EXPECT_EQ(m.scenario.world.step, 0.001);
+  EXPECT_EQ(m.scenario.world.solver, "quickstep");
+}
+
+TEST(Model, TheExactSolverAndTheReferenceKeepWorldStep) {
+  Scenario s;
+  EXPECT_EQ(compile_model(s).step, s.world.step);
+  EXPECT_EQ(compile_model(s).physics, PhysicsModel::reference);
+  EXPECT_STREQ(effective_step_key(s.world), "world.step");
+  s.world.model = "fast";
+  s.world.solver = "step";  // locomotion: the fast model keeps world.step and the exact solver
+  const Model m = compile_model(s);
+  EXPECT_EQ(m.step, s.world.step);
+  EXPECT_EQ(m.solver, Solver::step);
+  EXPECT_EQ(m.iterations, s.world.iterations);
+  EXPECT_EQ(m.max_contacts, s.world.fast_max_contacts);
+  s.world.fast_wheels = "bodies";
+  EXPECT_FALSE(compile_model(s).driven);
+  EXPECT_EQ(compile_model(s).fast_wheels, FastWheels::bodies);
+}
+
+TEST(Model, ScaledBoxContactsKeepTheSpringAndDamperOfTheReferenceStep) {
+  Scenario s;
+  s.world.model = "fast";
+  s.world.fast_step = 0.01;
+  s.world.fast_box_contacts_scaled = true;
+  const Model m = compile_model(s);
+  const auto spring = [](double erp, double cfm, double h) { return erp / (h * cfm); };
+  const auto damper = [](double erp, double cfm) { return (1 - erp) / cfm; };
+  EXPECT_NEAR(spring(m.box_erp, m.box_cfm, 0.01), spring(0.2, 1e-5, 0.001), 1e-6 * spring(0.2, 1e-5, 0.001));
+  EXPECT_NEAR(damper(m.box_erp, m.box_cfm), damper(0.2, 1e-5), 1e-6 * damper(0.2, 1e-5));
+  EXPECT_NEAR(m.box_erp, 0.714, 1e-3);  // docs/model.md's table
+  s.world.fast_box_contacts_scaled = false;
+  EXPECT_EQ(compile_model(s).box_erp, s.world.contact_erp);
+}
+
+TEST(Model, AnUnknownChoiceOrAFastStepLongerThanThePeriodIsRefusedByKey) {
+  Scenario s;
+  s.world.step_fallback = "retry";
+  try {
+    compile_model(s);
+    ADD_FAILURE() << "accepted world.step_fallback = retry";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("world.step_fallback: ", 0), 0u) << e.what();
+  }
+  s = Scenario{};
+  s.world.model = "fast";
+  s.world.fast_step = 1.0;  // longer than wander.period (0.5 s)
+  EXPECT_THROW(compile_model(s), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace modloco
