@@ -18,3 +18,11 @@ if(MODLOCO_VIEWER)
             --chromium "$<$<BOOL:${MODLOCO_CHROMIUM}>:${MODLOCO_CHROMIUM}>" --work ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
   set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+
+# the installed package used from a project declared with LANGUAGES CXX only (docs/library.md): install into a
+# prefix under the build tree, then configure, build and run tests/package/consumer against it
+add_test(NAME package.find_package_cxx_only
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
+          -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer "-DGENERATOR=${CMAKE_GENERATOR}" -DCONFIG=$<CONFIG>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_consume.cmake)
+set_tests_properties(package.find_package_cxx_only PROPERTIES TIMEOUT 300)
