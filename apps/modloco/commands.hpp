@@ -5,8 +5,8 @@
 #include <optional>
 #include <string>
 
+#include "modloco/parallel.hpp"
 #include "modloco/params.hpp"
-#include "modloco/sweep.hpp"
 
 namespace modloco::cli {
 

@@ -1,4 +1,4 @@
-// Evaluation on MPI ranks, on the sweep's task farm: a candidate is a task (its index, then the problem's
+// Evaluation on MPI ranks, on the task farm of modloco/parallel.hpp: a candidate is a task (its index, then the problem's
 // context and the genes), an evaluation is the task's output (fitness and cost as raw doubles, then the info
 // text). The farm hands each task to the next free slot, here or on another rank, and runs it in a forked
 // child, so a crash is reported rather than fatal.
@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "modloco/optim/problem.hpp"
-#include "modloco/sweep.hpp"
+#include "modloco/parallel.hpp"
 #include "optim/evaluation.hpp"
 
 namespace modloco::optim {

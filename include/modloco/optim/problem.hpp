@@ -10,7 +10,7 @@
 #include <vector>
 
 namespace modloco {
-class MpiSession;  // modloco/sweep.hpp
+class MpiSession;  // modloco/parallel.hpp
 }
 
 namespace modloco::optim {
@@ -106,7 +106,7 @@ class EvaluationLost : public std::runtime_error {
   bool interrupted_;
 };
 
-/// evaluates on MPI ranks through the sweep's task farm (modloco/sweep.hpp: run_farm over a process backend
+/// evaluates on MPI ranks through the task farm (modloco/parallel.hpp: run_farm over a process backend
 /// and MpiSession::workers): on rank 0, `jobs` forked evaluations at a time in this process and `jobs` on every
 /// other rank, each candidate handed to the next free slot. A candidate travels as `context` followed by its
 /// genes as raw doubles; the worker rank builds the problem from `context` (serve_evaluations), so ranks read no

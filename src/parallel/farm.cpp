@@ -12,7 +12,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "modloco/sweep.hpp"
+#include "modloco/parallel.hpp"
 
 namespace modloco {
 

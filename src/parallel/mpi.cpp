@@ -9,7 +9,7 @@
 #include <list>
 #include <stdexcept>
 
-#include "modloco/sweep.hpp"
+#include "modloco/parallel.hpp"
 
 #if MODLOCO_HAVE_MPI
 // the C interface only: the C++ bindings are deprecated and warn
