@@ -1,18 +1,10 @@
 // modloco assemble: modules wander in the arena and dock; writes world.json and metrics.json.
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
-#include <optional>
 #include <iostream>
 
 #include "commands.hpp"
-#include "modloco/assembly.hpp"
 #include "modloco/config.hpp"
-#include "modloco/demo.hpp"
-#include "modloco/files.hpp"
-#include "modloco/trajectory.hpp"
-#include "modloco/version.hpp"
-#include "modloco/world_file.hpp"
+#include "modloco/experiments.hpp"
 
 namespace modloco::cli {
 
@@ -29,75 +21,37 @@ struct AssembleOptions {
 };
 
 int run(const AssembleOptions& o) {
-  const Scenario s = o.flags.build([&](Scenario& sc) {
+  AssembleSettings settings;
+  settings.scenario = o.flags.build([&](Scenario& sc) {
     const std::pair<const std::string*, const char*> flags[] = {
         {&o.modules, "assembly.modules"}, {&o.time, "assembly.time"},  {&o.seed, "assembly.seed"},
         {&o.dmax, "dock.d_max_cm"},       {&o.lmax, "dock.l_max_cm"}, {&o.delta_max, "dock.delta_max_deg"}};
     for (const auto& [value, key] : flags)
       if (!value->empty()) set_param(sc, key, *value, "command line");
   });
-  std::unique_ptr<World> world;
-  double until = s.assembly.time;
-  if (!o.load.empty()) {
-    WorldState st;
-    try {
-      st = load_world_file(o.load);
-    } catch (const WorldFileError& e) {
-      std::cerr << "modloco: " << e.what() << "\n";
-      return kExitBadInput;
-    }
-    // a world's clock is its steps at the step that took them: continued at another step (another world.step,
-    // or the fast model's own) it would start from another time, or not run at all
-    const double step =
-        s.world.model == "fast" && s.world.solver == "quickstep" ? s.world.fast_step : s.world.step;
-    if (std::abs(static_cast<double>(st.steps) * step - st.time) > 1e-9 * std::max(1.0, st.time)) {
-      std::cerr << "modloco: " << o.load << ": steps: " << st.steps << " steps of " << step << " s are not its time "
-                << st.time << " s: it was made with another time step or physics model (world.step, "
-                   "world.fast_step, world.model); continue it with the settings that made it\n";
-      return kExitBadInput;
-    }
-    const std::string hash = world_config_hash(read_file(o.load));
-    if (!hash.empty() && hash != config_hash(s))
-      std::cerr << "modloco: note: " << o.load << " was made with config " << hash << ", continuing with "
-                << config_hash(s) << "\n";
-    world = std::make_unique<World>(s, st);
-    if (const std::string why = start_overlap_problem(*world); !why.empty()) {
-      std::cerr << "modloco: " << o.load << ": modules: " << why << "\n";
-      return kExitBadInput;
-    }
-    until = st.time + s.assembly.time;  // --time is the extra duration when continuing
-  } else {
-    world = make_assembly_world(s);
-  }
-  prepare_output_dir(o.out);
-  std::optional<Recorder> rec;
-  if (o.record) {
-    rec.emplace(RecordSettings{.fps = o.record_fps}, std::string("modloco ") + version(), config_hash(s));
-    rec->begin(*world, "assembly");
-  }
+  settings.out = o.out;
+  settings.load = o.load;
+  settings.plot = !o.no_plot;
+  if (o.record) settings.record = RecordSettings{.fps = o.record_fps};
   Progress progress("assemble");
-  const AssemblyRun r = run_assembly(
-      *world, until,
-      [&](double f) {
+  const AssembleResult r = assemble(
+      settings,
+      [&](const AssembleProgress& p) {
         char buf[64];
-        std::snprintf(buf, sizeof buf, "t=%.0f/%.0f s  docks=%zu", world->time(), until, world->docks().size());
-        progress.update(f, buf);
+        std::snprintf(buf, sizeof buf, "t=%.0f/%.0f s  docks=%zu", p.time, p.until, p.docks);
+        progress.update(p.fraction, buf);
       },
-      rec ? rec->observer() : std::function<void(const World&)>{});
+      [](const std::string& text) { std::cerr << "modloco: note: " << text << "\n"; });
   progress.done();
-  if (rec) rec->end(*world);
-  const std::filesystem::path out(o.out);
-  if (!write_assembly_files(out, s, *world, r, !o.no_plot))  // canonicalises: --load continues with the same bits
-    std::cerr << "modloco: note: gnuplot failed; metrics.gp left in " << o.out << "\n";
-  const AssemblyMetrics& m = r.final_metrics;
+  if (!r.plotted) std::cerr << "modloco: note: gnuplot failed; metrics.gp left in " << o.out << "\n";
+  const AssemblyMetrics& m = r.run.final_metrics;
   std::printf("%d modules, %.1f s simulated: %d docks, %d components, mean group size %.2f, "
               "%.2f connections per module, largest group %d%s\n",
-              world->module_count(), world->time(), m.docks, m.components, m.mean_group_size,
-              m.mean_connections_per_module, m.largest_group, r.exploded ? " [EXPLODED]" : "");
-  if (r.exploded) std::printf("exploded: %s\n", r.explosion.c_str());
-  if (rec) write_file_atomic(out / "trajectory.mlt", rec->encode());
-  std::printf("wrote %s/world.json, metrics.json, metrics.csv%s\n", o.out.c_str(), rec ? ", trajectory.mlt" : "");
-  return r.exploded ? kExitFailed : kExitOk;
+              r.modules, r.time, m.docks, m.components, m.mean_group_size, m.mean_connections_per_module,
+              m.largest_group, r.run.exploded ? " [EXPLODED]" : "");
+  if (r.run.exploded) std::printf("exploded: %s\n", r.run.explosion.c_str());
+  std::printf("wrote %s/world.json, metrics.json, metrics.csv%s\n", o.out.c_str(), r.recorded ? ", trajectory.mlt" : "");
+  return r.run.exploded ? kExitFailed : kExitOk;
 }
 }  // namespace
 

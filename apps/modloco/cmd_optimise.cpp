@@ -1,31 +1,18 @@
 // modloco optimise / modloco evaluate: learn a gait for an assembled group (seed ch. 4), and re-score a saved one.
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <optional>
-#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "modloco/config.hpp"
-#include "modloco/files.hpp"
-#include "modloco/group.hpp"
-#include "modloco/locomotion.hpp"
+#include "modloco/experiments.hpp"
 #include "modloco/optim/algorithms.hpp"
-#include "modloco/optim/driver.hpp"
 #include "modloco/optim/gait_problem.hpp"
-#include "modloco/sweep.hpp"
-#include "modloco/version.hpp"
-#include "modloco/world_file.hpp"
+#include "modloco/parallel.hpp"
 
 namespace modloco::cli {
 
 namespace {
-
-// the group, the encoding and the problem come from the library (modloco/optim/gait_problem.hpp), so that MPI
-// ranks and sweeps build exactly the problem this command builds
-WorldState load_group(const std::string& path, const Scenario& s) {
-  return optim::load_gait_group(path, s);
-}
 
 struct OptimiseOptions {
   ScenarioFlags flags;
@@ -70,47 +57,32 @@ int run_optimise(const OptimiseOptions& o) {
       throw ConfigError("--encoding", 0, o.encoding, err.what());
     }
   }
-  // the folder's state, checked before anything is made (a refused run leaves no folder behind)
-  const std::filesystem::path checkpoint = std::filesystem::path(o.out) / "checkpoint";
-  if (o.resume && !std::filesystem::exists(checkpoint))
-    throw OutputDirError(checkpoint.string() + ": no checkpoint to resume from (drop --resume to start afresh)");
-  if (!o.resume && std::filesystem::exists(checkpoint))
-    throw OutputDirError(o.out + " already holds a checkpoint: resume it with --resume, or choose another folder");
-  const WorldState group = load_group(o.group, s);
-  nlohmann::json meta = {{"group", o.group},
-                         {"group_modules", group.modules.size()},
-                         {"encoding", to_string(e)},
-                         {"config", dump_toml(s)},
-                         {"config_hash", config_hash(s)},
-                         {"version", version()}};
-  settings.meta_json = meta.dump();
-  const optim::Problem problem = optim::gait_problem(s, group, e);
-  prepare_output_dir(o.out);
-  std::unique_ptr<optim::BatchEvaluator> evaluator;
-  try {
-    if (distributed) {
-      if (o.jobs == 0) throw std::invalid_argument("optim: jobs must be at least 1, got 0");
-      evaluator = std::make_unique<optim::MpiEvaluator>(
-          problem, optim::gait_context(s, read_file(o.group), o.group, e), *mpi, o.jobs);
-      std::cerr << "modloco: optimise: evaluating on " << evaluator->concurrency() << " slots over "
-                << mpi->size() << " MPI ranks\n";
-    } else {
-      evaluator = optim::make_local_evaluator(problem, o.jobs);
-    }
-  } catch (const std::invalid_argument& err) {
-    throw ConfigError("--jobs", 0, std::to_string(o.jobs), err.what());
-  }
+  OptimiseSettings run;
+  run.scenario = s;
+  run.group = o.group;
+  run.encoding = e;
+  run.optimiser = settings;
+  run.out = o.out;
+  run.resume = o.resume;
+  run.jobs = o.jobs;
+  run.mpi = distributed ? &*mpi : nullptr;
   Progress progress("optimise");
-  optim::RunResult r;
+  OptimiseResult result;
   try {
-    r = optim::run_optimisation(problem, *evaluator, settings, o.out, o.resume, [&](const optim::Progress& p) {
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "%s  best %.3f m  %llu evals", optim::format_duration(p.sim_seconds).c_str(),
-                    p.best_fitness, static_cast<unsigned long long>(p.evaluations));
-      progress.update(p.fraction, buf);
-    });
-  } catch (const std::invalid_argument& err) {
-    throw ConfigError("optimise", 0, o.algo, err.what());
+    result = optimise_gait(
+        run,
+        [&](const optim::Progress& p) {
+          char buf[128];
+          std::snprintf(buf, sizeof buf, "%s  best %.3f m  %llu evals",
+                        optim::format_duration(p.sim_seconds).c_str(), p.best_fitness,
+                        static_cast<unsigned long long>(p.evaluations));
+          progress.update(p.fraction, buf);
+        },
+        [&](unsigned slots) {
+          if (distributed)
+            std::cerr << "modloco: optimise: evaluating on " << slots << " slots over " << mpi->size()
+                      << " MPI ranks\n";
+        });
   } catch (const optim::EvaluationLost& lost) {
     progress.done();
     std::cerr << "modloco: optimise: " << lost.what() << "\nmodloco: optimise: " << o.out
@@ -119,9 +91,10 @@ int run_optimise(const OptimiseOptions& o) {
     if (distributed && lost.interrupted()) mpi->abort(kExitFailed);  // workers may still be busy
     return kExitFailed;
   }
+  const optim::RunResult& r = result.run;
   progress.done();
   std::printf("%s on %zu modules (%s encoding, %zu genes): best %.4f m after %llu evaluations, %s simulated%s%s\n",
-              o.algo.c_str(), group.modules.size(), to_string(e), problem.dimension(), r.best.fitness,
+              o.algo.c_str(), result.group_modules, to_string(e), result.genes, r.best.fitness,
               static_cast<unsigned long long>(r.evaluations), optim::format_duration(r.sim_seconds).c_str(),
               r.status == optim::RunStatus::interrupted ? " [interrupted: --resume continues]" : "",
               r.resumed ? " (resumed)" : "");
@@ -136,61 +109,13 @@ struct EvaluateOptions {
 };
 
 int run_evaluate(const EvaluateOptions& o) {
-  std::string text;
-  try {
-    text = read_file(o.params);
-  } catch (const std::exception& e) {
-    throw ConfigError("--params", 0, "", e.what());  // read_file names the path and the problem
-  }
-  nlohmann::json best;
-  try {
-    best = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
-  }
-  if (!best.is_object()) throw ConfigError(o.params, 0, "", "not a best.json: expected a JSON object");
-  const auto meta = best.value("meta", nlohmann::json::object());
-  if (!meta.is_object()) throw ConfigError(o.params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
-  // the genes' shape first: a file that is no best.json at all is named as such before anything else is read
-  if (!best.contains("genes")) throw ConfigError(o.params, 0, "genes", "missing");
-  if (!best["genes"].is_array())
-    throw ConfigError(o.params, 0, "genes", std::string("expected an array of numbers, found ") + best["genes"].type_name());
-  std::vector<double> genes;
-  for (const auto& g : best["genes"]) {
-    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
-    genes.push_back(g.get<double>());
-  }
-  // every gait problem's genes are normalised to [0, 1] (gait_problem); the decoder would clamp anything else
-  for (std::size_t i = 0; i < genes.size(); ++i)
-    if (!(genes[i] >= 0.0 && genes[i] <= 1.0))
-      throw ConfigError(o.params, 0, "genes[" + std::to_string(i) + "]",
-                        "value " + nlohmann::json(genes[i]).dump() + " outside [0, 1]");
-  // the scenario the gait was learned in, then the command line's own flags on top
-  Scenario learned;
-  if (meta.contains("config") && !meta["config"].is_string())
-    throw ConfigError(o.params, 0, "meta.config", "expected the scenario as TOML text");
-  if (meta.contains("config") && meta["config"].is_string())
-    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
-  const Scenario s = o.flags.build_from(learned, [&](Scenario& sc) {
-    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
-  });
-  for (const char* k : {"group", "encoding"})
-    if (meta.contains(k) && !meta[k].is_string())
-      throw ConfigError(o.params, 0, std::string("meta.") + k, std::string("expected a string, found ") + meta[k].type_name());
-  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
-  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
-  Encoding e = Encoding::harmonic;
-  try {
-    e = parse_encoding(meta.value("encoding", std::string("harmonic")));
-  } catch (const std::invalid_argument& err) {
-    throw ConfigError(o.params, 0, "meta.encoding", err.what());
-  }
-  const WorldState group = load_group(group_path, s);
-  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
-  if (genes.size() != genome_size(w, e))
-    throw ConfigError(o.params, 0, "genes",
-                      std::to_string(genes.size()) + " genes; the group needs " + std::to_string(genome_size(w, e)));
-  const Evaluation ev = evaluate_genes(s, group, e, genes);
+  const EvaluateResult r = evaluate_saved_gait({o.params, o.group, [&](Scenario learned) {
+                                                  return o.flags.build_from(learned, [&](Scenario& sc) {
+                                                    if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
+                                                  });
+                                                }});
+  const Scenario& s = r.scenario;
+  const Evaluation& ev = r.evaluation;
   const LocomotionParams& L = s.locomotion;
   std::printf("distance %.6f\n", ev.distance);
   std::printf("fitness %.6f\n", ev.fitness);

@@ -1,0 +1,81 @@
+// A saved gait scored again: best.json read field by field, the group it names, one run with every honesty
+// check.
+#include <nlohmann/json.hpp>
+
+#include "modloco/config.hpp"
+#include "modloco/experiments.hpp"
+#include "modloco/files.hpp"
+#include "modloco/group.hpp"
+#include "modloco/optim/gait_problem.hpp"
+
+namespace modloco {
+
+EvaluateResult evaluate_saved_gait(const EvaluateSettings& o) {
+  std::string text;
+  try {
+    text = read_file(o.params);
+  } catch (const std::exception& e) {
+    throw ConfigError("--params", 0, "", e.what());  // read_file names the path and the problem
+  }
+  nlohmann::json best;
+  try {
+    best = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
+  }
+  if (!best.is_object()) throw ConfigError(o.params, 0, "", "not a best.json: expected a JSON object");
+  const auto meta = best.value("meta", nlohmann::json::object());
+  if (!meta.is_object())
+    throw ConfigError(o.params, 0, "meta", std::string("expected an object, found ") + meta.type_name());
+  // the genes' shape first: a file that is no best.json at all is named as such before anything else is read
+  if (!best.contains("genes")) throw ConfigError(o.params, 0, "genes", "missing");
+  if (!best["genes"].is_array())
+    throw ConfigError(o.params, 0, "genes",
+                      std::string("expected an array of numbers, found ") + best["genes"].type_name());
+  std::vector<double> genes;
+  for (const auto& g : best["genes"]) {
+    if (!g.is_number()) throw ConfigError(o.params, 0, "genes", "not all numbers");
+    genes.push_back(g.get<double>());
+  }
+  // every gait problem's genes are normalised to [0, 1] (gait_problem); the decoder would clamp anything else
+  for (std::size_t i = 0; i < genes.size(); ++i)
+    if (!(genes[i] >= 0.0 && genes[i] <= 1.0))
+      throw ConfigError(o.params, 0, "genes[" + std::to_string(i) + "]",
+                        "value " + nlohmann::json(genes[i]).dump() + " outside [0, 1]");
+  // the scenario the gait was learned in, then the caller's changes on top (the command line's flags)
+  Scenario learned;
+  if (meta.contains("config") && !meta["config"].is_string())
+    throw ConfigError(o.params, 0, "meta.config", "expected the scenario as TOML text");
+  if (meta.contains("config") && meta["config"].is_string())
+    apply_toml(learned, meta["config"].get<std::string>(), o.params + " (meta.config)");
+  EvaluateResult result;
+  if (o.scenario) {
+    result.scenario = o.scenario(learned);
+  } else {
+    validate(learned);
+    result.scenario = learned;
+  }
+  const Scenario& s = result.scenario;
+  for (const char* k : {"group", "encoding"})
+    if (meta.contains(k) && !meta[k].is_string())
+      throw ConfigError(o.params, 0, std::string("meta.") + k,
+                        std::string("expected a string, found ") + meta[k].type_name());
+  const std::string group_path = !o.group.empty() ? o.group : meta.value("group", std::string());
+  if (group_path.empty()) throw ConfigError(o.params, 0, "meta.group", "no group: pass --group");
+  Encoding e = Encoding::harmonic;
+  try {
+    e = parse_encoding(meta.value("encoding", std::string("harmonic")));
+  } catch (const std::invalid_argument& err) {
+    throw ConfigError(o.params, 0, "meta.encoding", err.what());
+  }
+  const WorldState group = optim::load_gait_group(group_path, s);
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  if (genes.size() != genome_size(w, e))
+    throw ConfigError(o.params, 0, "genes",
+                      std::to_string(genes.size()) + " genes; the group needs " +
+                          std::to_string(genome_size(w, e)));
+  result.evaluation = evaluate_genes(s, group, e, genes);
+  return result;
+}
+
+}  // namespace modloco
