@@ -196,7 +196,7 @@ struct DemoResult {
 /// the demo: assembly (recorded), the largest group stood and wired, a gait learned on the budget, the best gait
 /// recorded again; replay.html and summary.json. A killed demo continues from what its folder holds; the
 /// result files have the same bytes either way. Refuses (OutputDirError, before anything is written) a folder
-/// that holds something else or another demo.
+/// that holds something else or another demo, naming the options that differ.
 DemoResult run_demo(const DemoSettings& settings, const DemoEvents& events = {});
 
 }  // namespace modloco

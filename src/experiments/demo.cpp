@@ -107,8 +107,35 @@ json identity(const Scenario& s, const std::string& algo, double budget) {
           {"budget_seconds", budget},     {"config", dump_toml(s)}};
 }
 
+// the scenario keys whose values differ between the config text of a demo.json and `s`: "key is value" pairs
+// joined by "and" (the old values), and the new values; none when the old config cannot be read (another
+// version's keys)
+struct ConfigDifference {
+  std::string was, is;
+  int keys = 0;
+};
+
+ConfigDifference config_difference(const json& old_config, const Scenario& s) {
+  if (!old_config.is_string()) return {};
+  Scenario before;
+  try {
+    apply_toml(before, old_config.get<std::string>(), "demo.json (config)");
+  } catch (const ConfigError&) {
+    return {};
+  }
+  ConfigDifference d;
+  for (const ParamInfo& p : parameter_table()) {
+    const std::string a = get_param(before, p.key), b = get_param(s, p.key);
+    if (a == b) continue;
+    d.was += (d.keys ? " and " : "") + p.key + " is " + a;
+    d.is += (d.keys ? " and " : "") + b;
+    ++d.keys;
+  }
+  return d;
+}
+
 // the folder: a fresh one, or one this same demo started (then it continues); anything else is refused
-bool check_folder(const fs::path& out, const json& id, bool resume) {
+bool check_folder(const fs::path& out, const json& id, const Scenario& s, bool resume) {
   const fs::path state = out / "demo.json";
   if (!fs::exists(state)) {
     if (resume)
@@ -127,6 +154,15 @@ bool check_folder(const fs::path& out, const json& id, bool resume) {
   }
   for (auto it = id.begin(); it != id.end(); ++it) {
     if (it.key() == "config") continue;  // the hash covers it; its text would make an unreadable message
+    if (it.key() == "config_hash" && old.contains("config_hash") && old["config_hash"] != it.value()) {
+      // two hashes tell nobody what to change: name the options whose values differ
+      const ConfigDifference d = config_difference(old.value("config", json()), s);
+      if (d.keys > 0)
+        throw OutputDirError(out.string() + " holds a demo whose " + d.was + ", this one's " +
+                             (d.keys == 1 ? "is " : "are ") + d.is + " (config " + old["config_hash"].dump() +
+                             ", this one's " + it.value().dump() +
+                             "): rerun with the options it was started with, or choose another folder");
+    }
     if (!old.contains(it.key()) || old[it.key()] != it.value())
       throw OutputDirError(out.string() + " holds a demo whose " + it.key() + " is " +
                            (old.contains(it.key()) ? old[it.key()].dump() : std::string("missing")) +
@@ -225,7 +261,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
   const Encoding encoding = optim::default_encoding(o.algo);
   const fs::path& out = o.out;
   const json id = identity(s, o.algo, budget);
-  const bool continuing = check_folder(out, id, o.resume);
+  const bool continuing = check_folder(out, id, s, o.resume);
   prepare_output_dir(out);
   if (!continuing) write_file_atomic(out / "demo.json", id.dump(1) + "\n");
   Timing timing(out / "timing.json");

@@ -210,5 +210,30 @@ TEST(DemoCliInput, RefusesBadOptionsWithExitCode2AndWritesNothing) {
   fs::remove_all(d.parent_path());
 }
 
+TEST(DemoCliInput, ADemoStartedWithOtherOptionsIsRefusedNamingTheOptionsThatDiffer) {
+  // issue 22 item 16: the refusal named two config hashes and left the user to guess which option changed
+  const fs::path d = scratch("demo_cli_other", "x");
+  const std::string base = "demo --modules 2 --time 0.5 --seed 1";
+  const auto first = run_cli(base + " --out " + d.string());
+  ASSERT_EQ(first.code, 0) << first.output;
+  const std::string before = slurp(d / "summary.json");
+
+  const auto one = run_cli("demo --modules 3 --time 0.5 --seed 1 --out " + d.string());
+  EXPECT_EQ(one.code, 2) << one.output;
+  EXPECT_NE(one.output.find("holds a demo whose assembly.modules is 2, this one's is 3"), std::string::npos)
+      << one.output;
+
+  const auto two = run_cli(base + " --set dock.d_max_cm=0.5 --set world.arena_radius=0.4 --out " + d.string());
+  EXPECT_EQ(two.code, 2) << two.output;
+  for (const char* key : {"dock.d_max_cm is ", "world.arena_radius is ", "this one's are "})
+    EXPECT_NE(two.output.find(key), std::string::npos) << key << "\n" << two.output;
+
+  // the same options still continue (here: the demo is complete), and nothing was rewritten
+  const auto same = run_cli(base + " --out " + d.string());
+  EXPECT_EQ(same.code, 0) << same.output;
+  EXPECT_EQ(slurp(d / "summary.json"), before);
+  fs::remove_all(d.parent_path());
+}
+
 }  // namespace
 }  // namespace modloco
