@@ -1,8 +1,9 @@
 #pragma once
 /// Running work in parallel, below every experiment that does: a small task farm that knows nothing of what it
 /// runs (a task is an id and some input bytes, a worker turns the input into output bytes), its backends
-/// (local worker processes, one fork per task, and the other ranks of an MPI session) and the MPI session
-/// itself. Sweeps hand it runs; the optimisers' MPI evaluator hands it candidates.
+/// (local worker processes, one fork per task, and the other ranks of an MPI session), the MPI session itself,
+/// and a pool of long-lived worker processes. Sweeps hand the farm runs; the optimisers' MPI evaluator hands it
+/// candidates, and their process evaluator hands candidates to the pool.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -89,6 +90,41 @@ class MpiSession {
  private:
   int rank_ = 0, size_ = 1;
   bool stopped_ = false;
+};
+
+/// `jobs` long-lived worker processes forked when the pool is made, so that each starts from the caller's memory
+/// as it was then (build what the work needs first). Each worker serves one request at a time over its own Unix
+/// socket, the bytes going both ways unchanged. Workers ignore SIGINT/SIGTERM (the caller decides when to stop)
+/// and die with the caller; a worker that dies breaks the pool. Not thread-safe: use it from one thread.
+class ProcessPool {
+ public:
+  /// turns a request into its reply, in a worker; throwing sends the exception's message back as a failure
+  using Work = std::function<std::string(const std::string& request)>;
+  /// messages read "<who>: worker process 1 (pid 123) killed by signal 9 (Killed) while <doing> <item>",
+  /// where <item> is what `run`'s `name` says of the request (e.g. "optim", "evaluating", "candidate 3 of 8").
+  /// Throws std::runtime_error when a socket or a worker cannot be made (the workers made so far are killed).
+  ProcessPool(Work work, unsigned jobs, std::string who, std::string doing, std::string item);
+  /// idle workers exit when their socket closes; a worker still running a request (after an error) is killed
+  ~ProcessPool();
+  ProcessPool(const ProcessPool&) = delete;
+  ProcessPool& operator=(const ProcessPool&) = delete;
+
+  unsigned size() const;
+  /// process ids of the workers
+  std::vector<int> pids() const;
+  /// a worker died or broke the protocol: the pool cannot be used again
+  bool broken() const;
+  /// hand every request to the next free worker; `accept(i, reply)` sees each successful reply in completion
+  /// order (it may move from it) and returns "" to go on, or a message to stop handing out requests. After the first failure (a worker that
+  /// died, a failed work, a message from `accept`) the requests in flight are drained and the first message is
+  /// returned; "" when every request was accepted. `name(i)` names request i in messages ("candidate 3 of 8").
+  std::string run(const std::vector<std::string>& requests,
+                  const std::function<std::string(std::size_t index, std::string& reply)>& accept,
+                  const std::function<std::string(std::size_t index)>& name);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace modloco

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "modloco/parallel.hpp"
+#include "parallel/work_call.hpp"
 
 namespace modloco {
 
@@ -36,17 +37,8 @@ std::string describe_status(int st) {
 
 // in the child: the whole reply is status (1 byte), length (8 bytes), text
 [[noreturn]] void child_main(int fd, const FarmWork& work, const std::string& input) {
-  std::uint8_t status = 0;
   std::string out;
-  try {
-    out = work(input);
-  } catch (const std::exception& e) {
-    status = 1;
-    out = e.what();
-  } catch (...) {
-    status = 1;
-    out = "unknown exception";
-  }
+  const std::uint8_t status = detail::call_work(work, input, out) ? 0 : 1;
   const std::uint64_t len = out.size();
   std::string msg(1 + sizeof len, '\0');
   msg[0] = static_cast<char>(status);

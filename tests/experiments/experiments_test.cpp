@@ -19,22 +19,24 @@ using test::run_cli;
 using test::scratch;
 using test::slurp;
 
-Scenario small_assembly() {
+// six modules for two seconds in a small arena, without the figure
+AssembleSettings small_assembly(const fs::path& out) {
   Scenario s;
   set_param(s, "assembly.modules", "6", "test");
   set_param(s, "assembly.seed", "5", "test");
   set_param(s, "assembly.time", "2", "test");
   set_param(s, "world.arena_radius", "0.2", "test");
   validate(s);
-  return s;
+  AssembleSettings a;
+  a.scenario = s;
+  a.out = out;
+  a.plot = false;
+  return a;
 }
 
 TEST(Experiments, AssembleWritesWhatTheCommandLineWritesAndPrintsNothing) {
   const fs::path lib = scratch("experiments", "lib"), cli = scratch("experiments", "cli");
-  AssembleSettings a;
-  a.scenario = small_assembly();
-  a.out = lib;
-  a.plot = false;
+  AssembleSettings a = small_assembly(lib);
   a.record = RecordSettings{};
   double last = -1;
   int calls = 0;
@@ -63,10 +65,7 @@ TEST(Experiments, AssembleWritesWhatTheCommandLineWritesAndPrintsNothing) {
 
 TEST(Experiments, AWorldThatCannotContinueIsRefusedBeforeAnythingIsWritten) {
   const fs::path d = scratch("experiments_refused", "w"), out = scratch("experiments_refused", "out");
-  AssembleSettings a;
-  a.scenario = small_assembly();
-  a.out = d;
-  a.plot = false;
+  const AssembleSettings a = small_assembly(d);
   assemble(a);
   // the same world continued at another step: its step count is not its clock any more
   AssembleSettings b = a;
