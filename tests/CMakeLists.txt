@@ -24,3 +24,11 @@ add_test(NAME install.presets
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_tree_test.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/install_tree)
 set_tests_properties(install.presets PROPERTIES TIMEOUT 300)
+
+# the installed package used from a project declared with LANGUAGES CXX only (docs/library.md): install into a
+# prefix under the build tree, then configure, build and run tests/package/consumer against it
+add_test(NAME package.find_package_cxx_only
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
+          -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer "-DGENERATOR=${CMAKE_GENERATOR}" -DCONFIG=$<CONFIG>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_consume.cmake)
+set_tests_properties(package.find_package_cxx_only PROPERTIES TIMEOUT 300)

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "io/gnuplot_ranges.hpp"
-#include "modloco/demo.hpp"
+#include "modloco/experiments.hpp"
 #include "modloco/files.hpp"
 
 namespace {
