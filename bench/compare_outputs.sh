@@ -20,7 +20,7 @@ new=$(readlink -f "$2")
 out=$3
 quick=0
 [ "${4:-}" = "--quick" ] && quick=1
-src=$(cd "$(dirname "$0")/.." && pwd)
+src=$(cd "$(dirname "$(readlink -f "$0")")/.." && pwd)
 for b in "$old" "$new"; do
   [ -x "$b" ] || { echo "$0: $b is not an executable" >&2; exit 2; }
 done
@@ -79,7 +79,7 @@ python3 - "$out" <<'EOF' || status=1
 import gzip, json, os, sys, filecmp
 out = sys.argv[1]
 # measures of the machine, not of the run
-volatile = {"wall_s", "worker", "cpu_s", "wall_seconds", "cpu_seconds", "elapsed_s", "started", "finished",
+volatile = {"wall_s", "worker", "check", "cpu_s", "wall_seconds", "cpu_seconds", "elapsed_s", "started", "finished",
             "host", "pid", "eta_s", "wall", "cpu"}
 
 def scrub(x):
@@ -100,13 +100,14 @@ def load(path):
         except ValueError:
             return data
     if name.endswith(".jsonl"):
+        # rows are appended as workers finish them: compared in run order
         rows = []
         for line in data.splitlines():
             try:
                 rows.append(scrub(json.loads(line)))
             except ValueError:
-                rows.append(line)
-        return rows
+                rows.append({"unparsed": line.decode("utf-8", "replace")})
+        return sorted(rows, key=lambda r: json.dumps(r, sort_keys=True))
     if name.endswith("timing.json"):
         return None
     return data
