@@ -43,12 +43,13 @@ int run_learn(LearnOptions& o) {
     std::replace(flag.begin(), flag.end(), '_', '-');
     throw ConfigError(flag, 0, "", why.substr(why.find(':') + 2));
   }
-  const WorldState group = optim::load_gait_group(o.group, s);
+  const std::string group_file = find_input(o.group, "--group", "groups", ".json");  // a shipped group by name too
+  const WorldState group = optim::load_gait_group(group_file, s);
   std::signal(SIGINT, on_learn_stop);
   std::signal(SIGTERM, on_learn_stop);
   Progress progress("learn");
   const LearnResult r =
-      run_learning(s, group, o.group, o.settings, budget, o.out, o.resume, [&](const LearnStep& step) {
+      run_learning(s, group, group_file, o.settings, budget, o.out, o.resume, [&](const LearnStep& step) {
         char buf[96];
         std::snprintf(buf, sizeof buf, "%s  best %.3f m", optim::format_duration(step.time).c_str(), step.best);
         progress.update(std::min(1.0, step.time / budget), buf);
@@ -70,9 +71,13 @@ void add_learn_command(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("learn", "learn a gait on-line while the group keeps moving (docs/learning.md)");
   o->flags.add_to(cmd);
   LearnSettings& ls = o->settings;
-  cmd->add_option("--group", o->group, "group file (modloco group) or any world file: its largest group")->required();
+  cmd->add_option("--group", o->group,
+                  "group file (modloco group) or any world file (its largest group), or a shipped group by name")
+      ->required();
   cmd->add_option("--method", o->method, "spsa or random (the seed's §4.2)")->capture_default_str();
-  cmd->add_option("--time", o->time, "simulated learning time: 600s, 30m, 2h")->capture_default_str();
+  cmd->add_option("--time", o->time, "simulated learning time: 600s, 30m, 2h")
+      ->capture_default_str()
+      ->type_name("DURATION");
   cmd->add_option("--seed", ls.seed, "seed of every random stream")->capture_default_str();
   cmd->add_option("--window", ls.window, "each parameter set is measured over this time after its blend (s)")
       ->capture_default_str();

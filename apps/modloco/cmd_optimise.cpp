@@ -119,7 +119,9 @@ int run_evaluate(const EvaluateOptions& o) {
       if (o.allow_artifacts) sc.locomotion.allow_artifacts = true;
     });
   };
-  settings.shipped_group = [&](const std::string& name) { return find_input(name, settings.params, "groups", ".json"); };
+  settings.shipped_group = [&](const std::string& name) {
+    return find_input(name, settings.params, "groups", ".json");
+  };
   const EvaluateResult r = evaluate_saved_gait(settings);
   const Scenario& s = r.scenario;
   const Evaluation& ev = r.evaluation;

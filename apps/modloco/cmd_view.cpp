@@ -154,7 +154,7 @@ int run(const ViewOptions& o) {
     tools = find_video_tools();
     if (!tools.missing.empty()) {
       std::cerr << "modloco: --video needs chromium and ffmpeg; not found on PATH: " << tools.missing
-                << " (Debian: apt-get install chromium ffmpeg, or ./setup --video)\n";
+                << " (Debian: apt-get install chromium ffmpeg, or ./setup)\n";
       return kExitFailed;
     }
   }

@@ -34,7 +34,8 @@ const std::map<std::string, std::string>& text_option_types() {
       {"--momentum", "FLOAT"},     {"--interval", "FLOAT"},        {"--amplitude-gain", "FLOAT"},
       {"--amplitude-control", "FLOAT"}, {"--improved-control", "FLOAT"}, {"--improved-gain", "FLOAT"},
       {"--link-type", "a|b|c"},    {"--algo", "NAME"},             {"--encoding", "NAME"},
-      {"--budget", "DURATION"},    {"--option", "KEY=VALUE"},      {"run_dir", "DIR"}};
+      {"--budget", "DURATION"},    {"--option", "KEY=VALUE"},      {"run_dir", "DIR"},
+      {"--video", "FILE"},         {"--video-size", "WIDTHxHEIGHT"}, {"--method", "NAME"}};
   return types;
 }
 

@@ -251,7 +251,7 @@ if (haveFfmpeg) {
     'csv=p=0', gif], 60000);
   check(gprobe.stdout.trim() === '6', 'the GIF has 6 frames (' + gprobe.stdout.trim() + ')');
 } else {
-  console.log('skipped: the video export (no ffmpeg; ./setup --video installs it)');
+  console.log('skipped: the video export (no ffmpeg; ./setup installs it)');
 }
 
 function sceneColours(file) {
