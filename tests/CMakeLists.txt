@@ -25,6 +25,8 @@ add_test(NAME install.presets
           ${CMAKE_CURRENT_BINARY_DIR}/install_tree)
 set_tests_properties(install.presets PROPERTIES TIMEOUT 300)
 
+# (not in the sanitizer builds: their static library needs the sanitizer runtime that a plain consumer does not link)
+if(NOT MODLOCO_SANITIZE AND NOT MODLOCO_FUZZ)
 # the installed package used from a project declared with LANGUAGES CXX only (docs/library.md): install into a
 # prefix under the build tree, then configure, build and run tests/package/consumer against it
 add_test(NAME package.find_package_cxx_only
@@ -32,3 +34,4 @@ add_test(NAME package.find_package_cxx_only
           -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer "-DGENERATOR=${CMAKE_GENERATOR}" -DCONFIG=$<CONFIG>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_consume.cmake)
 set_tests_properties(package.find_package_cxx_only PROPERTIES TIMEOUT 300)
+endif()
