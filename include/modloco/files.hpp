@@ -17,6 +17,9 @@ class OutputDirError : public std::runtime_error {
 /// write `data` to `path` through a temporary file in the same folder, fsync it, then rename over `path`;
 /// throws std::runtime_error naming the path when it cannot
 void write_file_atomic(const std::filesystem::path& path, std::string_view data);
+/// append `data` to `path` (made if missing) and flush it to the disk before returning: a log row written is a log
+/// row kept, whenever the process is killed after
+void append_file_durably(const std::filesystem::path& path, std::string_view data);
 
 /// create `dir` (and parents) and check that it is writable; throws OutputDirError naming it otherwise
 void prepare_output_dir(const std::filesystem::path& dir);

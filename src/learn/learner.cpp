@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -40,6 +39,7 @@ std::string fmt(double v) {
   return b;
 }
 
+// the verdict is always quoted in the learning log (docs/learning.md), unlike csv_field, which quotes when needed
 std::string csv_quoted(const std::string& s) {
   std::string q = "\"";
   for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -209,13 +209,6 @@ std::string plot_script(double total_seconds, double reward_time) {
   return s.str();
 }
 
-void append_row(const std::filesystem::path& p, const std::string& row) {
-  std::ofstream f(p, std::ios::app | std::ios::binary);
-  f << row;
-  f.flush();
-  if (!f) throw std::runtime_error(p.string() + ": cannot append a row");
-}
-
 // keep the header and the rows the checkpoint knows; a row after them belongs to a window that is run again
 void trim_log(const std::filesystem::path& p, std::uint64_t rows) {
   std::string text;
@@ -330,10 +323,10 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       st.best_time = st.spent;
     }
     const double moved = learner.learn(st, r.reward);
-    append_row(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) + "," +
-                        probe + "," + fmt(r.reward) + "," + fmt(st.best) + "," + fmt(r.distance) + "," +
-                        fmt(mean_amplitude(s, group, st.candidate)) + "," + fmt(moved) + "," + csv_quoted(r.verdict) +
-                        "\n");
+    append_file_durably(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) +
+                                 "," + probe + "," + fmt(r.reward) + "," + fmt(st.best) + "," + fmt(r.distance) + "," +
+                                 fmt(mean_amplitude(s, group, st.candidate)) + "," + fmt(moved) + "," +
+                                 csv_quoted(r.verdict) + "\n");
     ++st.log_rows;
     if (better)
       write_file_atomic(dir / "best.json",

@@ -54,7 +54,7 @@ Model compile_model(const Scenario& s) {
   m.driven = m.fast && m.fast_wheels != FastWheels::bodies;
   m.step_fallback = w.step_fallback == "none" ? StepFallback::none : StepFallback::quickstep;
   const bool own = own_fast_step(w);
-  m.step = own ? w.fast_step : w.step;
+  m.step = effective_step(w);
   m.solver = solver_of(own ? w.fast_solver : w.solver);
   m.iterations = own ? w.fast_iterations : w.iterations;
   m.max_contacts = m.fast ? w.fast_max_contacts : w.max_contacts;

@@ -123,25 +123,6 @@ struct LogRow {
   }
 };
 
-void append_durably(const std::filesystem::path& path, const std::string& text) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw std::runtime_error(path.string() + ": cannot open for appending: " + std::strerror(errno));
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      throw std::runtime_error(path.string() + ": cannot append: " + why);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  ::fdatasync(fd);
-  ::close(fd);
-}
-
 json genes_json(const Genes& g) {
   json a = json::array();
   for (double v : g) a.push_back(v);
@@ -372,7 +353,7 @@ class Run {
     const detail::Best& b = ledger_->best();
     const double current = -pop_.get_f()[pop_.best_idx()][0];
     LogRow row{step_, ledger_->evaluations(), ledger_->sim_seconds(), b.eval.fitness, current, temperature()};
-    append_durably(dir_ / "log.csv", row.text());
+    append_file_durably(dir_ / "log.csv", row.text());
     ++log_rows_;
     write_best(RunStatus::complete, true);
     write_file_atomic(dir_ / "checkpoint", checkpoint_text());
