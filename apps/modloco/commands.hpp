@@ -17,10 +17,6 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;
 inline constexpr int kExitBadInput = 2;
 
-/// the largest seed of every command: the parameter table's bound of assembly.seed and gaits.seed, below which the
-/// sweep also derives its runs' seeds, so that one seed is valid for every command
-inline constexpr std::uint64_t kMaxSeed = 9200000000000000000ULL;
-
 /// a subcommand's action runs after parsing and returns the exit code
 using Action = std::function<int()>;
 

@@ -9,6 +9,10 @@
 
 namespace modloco {
 
+/// the largest seed of every command and seed key (assembly.seed, gaits.seed), below which the sweep also derives
+/// its runs' seeds, so that one seed is valid everywhere; a double holds it exactly
+inline constexpr std::uint64_t kMaxSeed = 9200000000000000000ULL;
+
 /// one module (seed §2.2): two boxes joined by a 2-DOF universal joint, two stick-wheels on the long part
 struct ModuleParams {
   double long_length = 0.04;        ///< long part length along the module axis (m); seed: 4 cm

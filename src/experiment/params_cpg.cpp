@@ -42,7 +42,7 @@ void register_cpg_params(ParamRegistry& r) {
   r.add("gaits.bound_43", &S::gaits, &G::bound_43, -1, 1, "cycles", "bound phi_43");
   r.add("gaits.bound_14", &S::gaits, &G::bound_14, -1, 1, "cycles", "bound phi_14");
   r.add("gaits.trials", &S::gaits, &G::trials, 1, 100000, "", "trials per ordered transition");
-  r.add("gaits.seed", &S::gaits, &G::seed, 0, 9.2e18, "", "experiment seed");
+  r.add("gaits.seed", &S::gaits, &G::seed, 0, static_cast<double>(kMaxSeed), "", "experiment seed");
   r.add("gaits.tolerance", &S::gaits, &G::tolerance, 1e-4, 0.5, "cycles",
         "convergence tolerance on every link");
   r.add("gaits.hold", &S::gaits, &G::hold, 0, 1e4, "s", "time the tolerance must hold");

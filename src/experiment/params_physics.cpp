@@ -91,7 +91,7 @@ void register_physics_params(ParamRegistry& r) {
 
   r.add("assembly.modules", &S::assembly, &AssemblyParams::modules, 1, 1000, "", "number of modules");
   r.add("assembly.time", &S::assembly, &AssemblyParams::time, 0, 1e7, "s", "simulated duration");
-  r.add("assembly.seed", &S::assembly, &AssemblyParams::seed, 0, 9.2e18, "", "experiment seed");
+  r.add("assembly.seed", &S::assembly, &AssemblyParams::seed, 0, static_cast<double>(kMaxSeed), "", "experiment seed");
   r.add("assembly.sample_interval", &S::assembly, &AssemblyParams::sample_interval, 1e-3, 1e6, "s",
         "metrics sampling interval");
   r.add("assembly.min_spacing", &S::assembly, &AssemblyParams::min_spacing, 0, 10, "m",
