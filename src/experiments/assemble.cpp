@@ -49,9 +49,9 @@ bool write_assembly_files(const std::filesystem::path& dir, const Scenario& s, W
   world.canonicalise();
   write_file_atomic(dir / "metrics.json", assembly_metrics_json(s, world, run));
   write_file_atomic(dir / "metrics.csv", assembly_metrics_csv(run));
-  const bool plotted = !plot || plot_with_gnuplot(dir, "metrics", assembly_metrics_plot_script(), 800, 900);
   write_file_atomic(dir / "world.json", world_to_text(world.state(), config_hash(s)));
-  return plotted;
+  // figures last: a figure that cannot be written (a full disk) is an error, after the results are safe
+  return !plot || plot_with_gnuplot(dir, "metrics", assembly_metrics_plot_script(), 800, 900);
 }
 
 namespace {
