@@ -1,10 +1,14 @@
 // The reference groups shipped in data/groups/ (issue 4): the 8-module chain of the seed's Fig 4.1 and its half,
-// the 4-module group of Fig 4.2, both made by modloco's own assembly with the commands in data/groups/README.md.
+// the 4-module group of Fig 4.2, and the study set of twelve trees (issue 18), all made by modloco's own assembly
+// with the commands in data/groups/README.md.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/cli_run.hpp"
 #include "modloco/files.hpp"
@@ -113,4 +117,46 @@ TEST(ReferenceGroups, Chain8RegeneratesFromItsRecordedAssembly) {
                          (dir / "chain8.json").string());
   ASSERT_EQ(g.code, 0) << g.output;
   EXPECT_EQ(slurp(dir / "chain8.json"), slurp(kGroups + "chain8.json"));
+}
+
+// the benchmark set of trees cut from the docking study (issue 18 item 4, data/groups/study/index.json)
+TEST(ReferenceGroups, StudySetIsTwelveTreesOfThreeToEightModulesStoodWithoutWheels) {
+  const auto index = nlohmann::json::parse(slurp(kGroups + "study/index.json"));
+  ASSERT_EQ(index.size(), 12u);
+  std::vector<int> sizes;
+  for (const auto& e : index) {
+    const WorldState g = load("study/" + e.at("name").get<std::string>() + ".json");
+    const int n = static_cast<int>(g.modules.size());
+    EXPECT_EQ(n, e.at("modules").get<int>());
+    EXPECT_EQ(g.docks.size(), static_cast<std::size_t>(n - 1)) << e.at("name") << ": not a tree";
+    expect_stood_without_wheels(g);
+    sizes.push_back(n);
+  }
+  std::sort(sizes.begin(), sizes.end());
+  EXPECT_EQ(sizes, (std::vector<int>{3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8}));
+}
+
+// one group of the set regenerated from its recorded commands (a 25-module study assembly on the fast model, about
+// 3 CPU seconds): the recipe of data/groups/study still gives the committed bytes
+TEST(ReferenceGroups, AStudyGroupRegeneratesFromItsRecordedCommands) {
+  const auto index = nlohmann::json::parse(slurp(kGroups + "study/index.json"));
+  const auto& e = index.at(0);
+  const auto dir = scratch("reference_groups", "study");
+  const std::string name = e.at("name").get<std::string>();
+  std::string assemble = e.at("commands").at(0).get<std::string>();
+  std::string group = e.at("commands").at(1).get<std::string>();
+  ASSERT_EQ(assemble.rfind("modloco ", 0), 0u);
+  const auto at = [&](std::string& cmd, const std::string& from, const std::string& to) {
+    const auto k = cmd.find(from);
+    ASSERT_NE(k, std::string::npos) << cmd;
+    cmd.replace(k, from.size(), to);
+  };
+  at(assemble, "runs/" + name, (dir / name).string() + " --no-plot");
+  at(group, "runs/" + name, (dir / name).string());
+  at(group, "--out data/groups/study/" + name + ".json", "--out " + (dir / "group.json").string());
+  const auto a = run_cli(assemble.substr(8));
+  ASSERT_EQ(a.code, 0) << a.output;
+  const auto g = run_cli(group.substr(8));
+  ASSERT_EQ(g.code, 0) << g.output;
+  EXPECT_EQ(slurp(dir / "group.json"), slurp(kGroups + "study/" + name + ".json"));
 }
