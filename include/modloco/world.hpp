@@ -184,4 +184,14 @@ class World {
 /// and the depth, for a loader's error message
 std::string start_overlap_problem(const World& w);
 
+/// how far past module.joint_limit a saved joint target may lie (rad): a docked module holds the angle it docked
+/// at, and the joint's stop lets it pass the limit slightly (the largest excess in 768 saved targets of assembly
+/// runs on both solvers was 3.2e-4 rad; docs/world-format.md)
+inline constexpr double kSavedTargetSlack = 0.01;
+
+/// empty when every joint target of `st` lies within module.joint_limit of `s` plus kSavedTargetSlack; else one
+/// sentence naming the module, the axis and the value, for a loader's error message. A target past the limit
+/// would drive the joint into its stop, where it passes the limit and spins the module unflagged.
+std::string start_target_problem(const WorldState& st, const Scenario& s);
+
 }  // namespace modloco

@@ -60,6 +60,7 @@ namespace {
 std::unique_ptr<World> continued_world(const Scenario& s, const std::string& load, const NoteSink& note,
                                        double& start) {
   const WorldState st = load_world_file(load);
+  if (const std::string why = start_target_problem(st, s); !why.empty()) throw WorldFileError(load, "modules", why);
   start = st.time;
   // a world's clock is its steps at the step that took them: continued at another step (another world.step,
   // or the fast model's own) it would start from another time, or not run at all

@@ -101,6 +101,22 @@ std::string start_overlap_problem(const World& w) {
          ", more than world.max_start_depth (" + lim + ")";
 }
 
+std::string start_target_problem(const WorldState& st, const Scenario& s) {
+  const double limit = s.module.joint_limit;
+  for (std::size_t m = 0; m < st.modules.size(); ++m)
+    for (int axis = 0; axis < 2; ++axis) {
+      const double t = st.modules[m].target[static_cast<std::size_t>(axis)];
+      if (std::abs(t) <= limit + kSavedTargetSlack) continue;
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "module %zu's joint target on axis %d is %.6g rad, beyond the joint limit module.joint_limit = "
+                    "%.6g rad (by more than the %.3g rad a saved world may hold)",
+                    m, axis, t, limit, kSavedTargetSlack);
+      return why;
+    }
+  return {};
+}
+
 int World::add_module(double x, double y, double yaw, bool legs, Mode mode, std::uint64_t wander_seed) {
   Impl& I = *impl_;
   I.engine->moved();

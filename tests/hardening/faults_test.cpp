@@ -150,6 +150,31 @@ TEST(InjectedFaults, BodiesStartedInsideEachOtherAreRefusedAtLoad) {
                  "world.max_start_depth", o);
 }
 
+// issue 22 item 3: a joint target past the limit in a world file used to drive the joint into its stop, past it
+// (1.6-1.85 rad on quickstep) and spin the module at 24-48 rad/s unflagged; the API clamps, the loader refuses
+TEST(InjectedFaults, JointTargetsBeyondTheLimitAreRefusedAtLoad) {
+  const std::string made = " --modules 3 --time 0.2 --seed 1 --no-plot --set world.arena_radius=0.2";
+  const fs::path src = scratch("target_src");
+  ASSERT_EQ(run("assemble" + made + " --out " + src.string(), src).code, 0);
+  json w = read_json(src / "world.json");
+  w["modules"][1]["target"][0] = 2.5;
+  modloco::test::write_text(src / "far.json", w.dump(1));
+  const fs::path o = scratch("target_refused");
+  expect_refused(run("assemble --load " + (src / "far.json").string() + made + " --out " + o.string(), o),
+                 "module 1's joint target on axis 0 is 2.5 rad", o);
+  // inside +-pi/2, but past a smaller module.joint_limit
+  w["modules"][1]["target"][0] = 0;
+  w["modules"][2]["target"][1] = -1.2;
+  modloco::test::write_text(src / "past.json", w.dump(1));
+  expect_refused(run("assemble --load " + (src / "past.json").string() + made +
+                         " --set module.joint_limit=1 --out " + o.string(), o),
+                 "module.joint_limit = 1 rad", o);
+  // the limit itself, and the little past it that a saved world holds, still load
+  w["modules"][2]["target"][1] = -(1.5707963267948966 + 3e-4);
+  modloco::test::write_text(src / "edge.json", w.dump(1));
+  EXPECT_EQ(run("assemble --load " + (src / "edge.json").string() + made + " --out " + o.string(), o).code, 0);
+}
+
 TEST(InjectedFaults, BodiesStartedInsideEachOtherWithTheCheckOffAreResolvedOrFlagged) {
   const std::string off = " --set world.max_start_depth=1";
   const fs::path file = overlapping_world("reference");
