@@ -48,6 +48,7 @@ variant("world-unknown-key.json", setitem(["modules", 0, "legz"], False))
 variant("world-unknown-top-key.json", setitem(["explode"], True))
 variant("world-dock-in-future.json", setitem(["docks", 2, "time"], 5.0))
 variant("world-no-modules.json", lambda d: d.update(modules=[], docks=[]))
+variant("world-target-past-limit.json", setitem(["modules", 1, "target", 0], 2.5))
 
 
 # poses as src/physics keeps them: quaternions (w, x, y, z); relative(base, p) is p in base's frame
