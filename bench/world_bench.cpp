@@ -245,6 +245,26 @@ void evaluate_chain4(benchmark::State& state) {
 }
 BENCHMARK(evaluate_chain4)->Iterations(8)->Unit(benchmark::kMillisecond);
 
+// the start-up check of a loaded world, start_overlap_problem (issue 22 item 8): n modules stacked in one place
+// (refused) and n modules on a grid 6 cm apart (accepted); time per check, which should grow about linearly in n
+void start_check(benchmark::State& state, bool stacked) {
+  Scenario s;
+  s.world.arena_radius = 20;
+  World w(s);
+  const int n = static_cast<int>(state.range(0));
+  const int side = static_cast<int>(std::ceil(std::sqrt(n)));
+  for (int i = 0; i < n; ++i) {
+    const double x = stacked ? 1e-5 * i : 0.06 * (i % side) - 3;
+    const double y = stacked ? 0 : 0.06 * (i / side) - 3;
+    w.add_module(x, y, 0, true, Mode::wander, static_cast<std::uint64_t>(i));
+  }
+  bool refused = false;
+  for (auto _ : state) refused = !start_overlap_problem(w).empty();
+  if (refused != stacked) state.SkipWithError("the check did not give the expected verdict");
+}
+BENCHMARK_CAPTURE(start_check, stacked, true)->RangeMultiplier(4)->Range(1000, 16000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(start_check, grid, false)->RangeMultiplier(4)->Range(1000, 16000)->Unit(benchmark::kMillisecond);
+
 // the console report, then one line per scene: CPU per step, real-time factor, modloco over the bare loop
 class RatioReporter : public benchmark::ConsoleReporter {
  public:

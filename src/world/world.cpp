@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <unordered_map>
+#include <vector>
 
 #include "assembly/docking_hook.hpp"
 #include "control/dock_modes.hpp"
@@ -84,21 +86,75 @@ World::~World() = default;
 
 Overlap World::deepest_overlap() const { return impl_->engine->deepest_overlap(); }
 
-std::string start_overlap_problem(const World& w) {
-  const Overlap o = w.deepest_overlap();
-  const double limit = w.scenario().world.max_start_depth;
-  if (!(o.depth > limit)) return {};
-  auto body = [](int m, Part p) {
-    static const char* names[] = {"long part", "short part", "left wheel", "right wheel"};
-    return "module " + std::to_string(m) + " (" + names[static_cast<int>(p)] + ")";
+namespace {
+const char* part_name(Part p) {
+  static const char* names[] = {"long part", "short part", "left wheel", "right wheel"};
+  return names[static_cast<int>(p)];
+}
+std::string body_text(int m, Part p) { return "module " + std::to_string(m) + " (" + part_name(p) + ")"; }
+std::string millimetres(double metres) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3g mm", metres * 1000);
+  return buf;
+}
+
+// A first pass in expected linear time: each box holds a ball of its smallest half-extent, and two boxes whose
+// balls overlap by more than `limit` overlap at least that deep. Boxes go into a grid of cells as wide as the
+// largest ball's diameter, so only neighbouring cells need comparing; the first pair found (in module order)
+// ends the pass. Without it a world of thousands of modules stacked in one place spends the collision pass on
+// every pair before it is refused (10 000 modules: a minute; issue 22 item 8).
+std::string deep_ball_overlap(const World& w, double limit) {
+  const ModuleParams& mp = w.scenario().module;
+  const double r_long = 0.5 * std::min({mp.long_length, mp.width, mp.height});
+  const double r_short = 0.5 * std::min({mp.short_length, mp.width, mp.height});
+  const double cell = 2 * std::max(r_long, r_short);
+  if (!(cell > 0)) return {};
+  struct Ball {
+    Vec3 c;
+    double r;
+    int m;
+    Part p;
   };
-  char depth[64];
-  std::snprintf(depth, sizeof depth, "%.3g mm", o.depth * 1000);
-  char lim[64];
-  std::snprintf(lim, sizeof lim, "%.3g mm", limit * 1000);
-  const std::string where = o.other < 0 ? "the ground or the wall" : body(o.other, o.other_part);
-  return body(o.module, o.part) + " starts inside " + where + ": overlap " + depth +
-         ", more than world.max_start_depth (" + lim + ")";
+  std::unordered_map<std::uint64_t, std::vector<Ball>> grid;
+  const auto key = [](long long x, long long y, long long z) {
+    return (static_cast<std::uint64_t>(x & 0x1fffff) << 42) | (static_cast<std::uint64_t>(y & 0x1fffff) << 21) |
+           static_cast<std::uint64_t>(z & 0x1fffff);
+  };
+  for (int m = 0; m < w.module_count(); ++m)
+    for (const Part p : {Part::long_part, Part::short_part}) {
+      const Ball b{w.body(m, p).pose.pos, p == Part::long_part ? r_long : r_short, m, p};
+      long long ix[3];
+      for (int k = 0; k < 3; ++k) {
+        if (!std::isfinite(b.c[k])) return {};  // the loader refuses such a world; nothing to say here
+        ix[k] = static_cast<long long>(std::floor(b.c[k] / cell));
+      }
+      for (long long dx = -1; dx <= 1; ++dx)
+        for (long long dy = -1; dy <= 1; ++dy)
+          for (long long dz = -1; dz <= 1; ++dz) {
+            const auto it = grid.find(key(ix[0] + dx, ix[1] + dy, ix[2] + dz));
+            if (it == grid.end()) continue;
+            for (const Ball& o : it->second) {
+              if (o.m == m) continue;
+              const double depth = b.r + o.r - norm(b.c - o.c);
+              if (depth > limit)
+                return body_text(m, p) + " starts inside " + body_text(o.m, o.p) + ": overlap at least " +
+                       millimetres(depth) + ", more than world.max_start_depth (" + millimetres(limit) + ")";
+            }
+          }
+      grid[key(ix[0], ix[1], ix[2])].push_back(b);
+    }
+  return {};
+}
+}  // namespace
+
+std::string start_overlap_problem(const World& w) {
+  const double limit = w.scenario().world.max_start_depth;
+  if (std::string why = deep_ball_overlap(w, limit); !why.empty()) return why;
+  const Overlap o = w.deepest_overlap();
+  if (!(o.depth > limit)) return {};
+  const std::string where = o.other < 0 ? "the ground or the wall" : body_text(o.other, o.other_part);
+  return body_text(o.module, o.part) + " starts inside " + where + ": overlap " + millimetres(o.depth) +
+         ", more than world.max_start_depth (" + millimetres(limit) + ")";
 }
 
 std::string start_target_problem(const WorldState& st, const Scenario& s) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli/cli_run.hpp"
+#include "modloco/world.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -148,6 +149,30 @@ TEST(InjectedFaults, BodiesStartedInsideEachOtherAreRefusedAtLoad) {
   expect_refused(run("optimise --group " + kGroup + " --algo random --budget 1s --set world.max_start_depth=1e-5 --out " +
                          o.string(), o),
                  "world.max_start_depth", o);
+}
+
+// issue 22 item 8: a world of modules stacked in one place went through the whole collision pass (every pair
+// overlaps) before it was refused: 10 000 modules took 54 s of CPU. A first pass over balls inside the boxes, in
+// a grid, stops at the first pair too deep; the message names that pair (module order) as a lower bound.
+TEST(InjectedFaults, ModulesStackedInOnePlaceAreRefusedByTheFirstPairFound) {
+  modloco::Scenario s;
+  modloco::World w(s);
+  for (int i = 0; i < 500; ++i) w.add_module(1e-5 * i, 0, 0, true);
+  EXPECT_EQ(modloco::start_overlap_problem(w),
+            "module 1 (long part) starts inside module 0 (long part): overlap at least 20 mm, more than "
+            "world.max_start_depth (2 mm)");
+  // boxes that touch without their balls overlapping deeply are left to the exact collision pass: side by side
+  // 15 mm apart the balls (radius 10 mm) overlap by 5 mm, the boxes (20 mm wide) by 5 mm as well
+  modloco::World two(s);
+  two.add_module(0, 0, 0, true);
+  two.add_module(0, 0.015, 0, true);
+  const std::string why = modloco::start_overlap_problem(two);
+  EXPECT_NE(why.find("module 1 (long part) starts inside module 0 (long part): overlap at least 5 mm"),
+            std::string::npos) << why;
+  modloco::World apart(s);
+  apart.add_module(0, 0, 0, true);
+  apart.add_module(0, 0.021, 0, true);
+  EXPECT_EQ(modloco::start_overlap_problem(apart), "");
 }
 
 // issue 22 item 3: a joint target past the limit in a world file used to drive the joint into its stop, past it
