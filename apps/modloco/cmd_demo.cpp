@@ -3,9 +3,14 @@
 // options, shows the stages' progress on stderr and prints the outcome.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
+#include <string>
+#include <thread>
 
 #include "commands.hpp"
 #include "modloco/config.hpp"
@@ -46,11 +51,29 @@ std::string clock_text(double seconds) {
 }
 
 // Progress of the demo on stderr: a line when a stage starts and ends, always; in between a live line with
-// the stage's ETA and the whole demo's (a terminal), or a line every tenth of the stage (a log file).
+// the stage's ETA and the whole demo's (a terminal), or a line every tenth of the stage (a log file). The stage's
+// ETA is its own measured rate: wall time so far over the share done. A stage's progress arrives when the work
+// reports it (the optimiser after each step, which can take minutes), so a heartbeat thread also writes the line
+// when none was written for kHeartbeat seconds, with the time left as estimated at the last report less the time
+// since (issue 22 item 18: the demo gave one line in 9.5 minutes of optimisation).
 class DemoProgress {
  public:
-  DemoProgress() : tty_(isatty(2) != 0) {}
+  static constexpr double kHeartbeat = 30;  // s of wall time
+
+  DemoProgress() : tty_(isatty(2) != 0), ticker_([this] { beat(); }) {}
+  ~DemoProgress() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    ticker_.join();
+  }
+  DemoProgress(const DemoProgress&) = delete;
+  DemoProgress& operator=(const DemoProgress&) = delete;
+
   void stage(int k, int count, const std::string& name, const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu_);
     end_line();
     k_ = k;
     count_ = count;
@@ -58,53 +81,90 @@ class DemoProgress {
     start_ = wall_now();
     last_ = -1;
     tenth_ = 0;
-    std::fprintf(stderr, "demo [%d/%d] %s: %s\n", k, count, name.c_str(), what.c_str());
-    std::fflush(stderr);
+    in_stage_ = true;
+    have_report_ = false;
+    print_line("demo [%d/%d] %s: %s\n", k, count, name.c_str(), what.c_str());
   }
   /// `rest`: estimated wall seconds of the stages after this one (negative: unknown)
   void update(double fraction, const std::string& detail, double rest) {
+    std::lock_guard<std::mutex> lock(mu_);
     const double t = wall_now();
-    const double elapsed = t - start_;
-    const double left = fraction > 1e-3 ? elapsed * (1 - fraction) / fraction : -1;
-    std::string eta = "stage ETA " + clock_text(left);
-    if (left >= 0 && rest >= 0) eta += ", demo ETA ~" + clock_text(left + rest);
+    fraction_ = fraction;
+    detail_ = detail;
+    rest_ = rest;
+    report_at_ = t;
+    left_at_report_ = fraction > 1e-3 ? (t - start_) * (1 - fraction) / fraction : -1;
+    have_report_ = true;
     if (tty_) {
       if (t - last_ < 0.2 && fraction < 1) return;
-      last_ = t;
-      std::fprintf(stderr, "\rdemo [%d/%d] %s %5.1f%%  %s  %s   ", k_, count_, name_.c_str(), 100 * fraction,
-                   detail.c_str(), eta.c_str());
-      live_ = true;
+      show(t);
     } else {
       const int tenth = static_cast<int>(std::floor(fraction * 10));
       if (tenth <= tenth_ || tenth >= 10) return;
       tenth_ = tenth;
-      std::fprintf(stderr, "demo [%d/%d] %s %5.1f%%  %s  %s\n", k_, count_, name_.c_str(), 100 * fraction,
-                   detail.c_str(), eta.c_str());
+      show(t);
     }
-    std::fflush(stderr);
   }
   void done(const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu_);
     end_line();
-    std::fprintf(stderr, "demo [%d/%d] %s: %s\n", k_, count_, name_.c_str(), what.c_str());
-    std::fflush(stderr);
+    in_stage_ = false;
+    print_line("demo [%d/%d] %s: %s\n", k_, count_, name_.c_str(), what.c_str());
   }
   void note(const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu_);
     end_line();
-    std::fprintf(stderr, "demo: %s\n", what.c_str());
-    std::fflush(stderr);
+    print_line("demo: %s\n", what.c_str());
   }
 
  private:
+  template <class... A>
+  void print_line(const char* format, A... args) {
+    std::fprintf(stderr, format, args...);
+    std::fflush(stderr);
+    printed_ = wall_now();
+  }
+  // the progress line at wall time t (mu_ held)
+  void show(double t) {
+    const double left = left_at_report_ >= 0 ? std::max(0.0, left_at_report_ - (t - report_at_)) : -1;
+    std::string eta = "stage ETA " + clock_text(left);
+    if (left >= 0 && rest_ >= 0) eta += ", demo ETA ~" + clock_text(left + rest_);
+    if (t - report_at_ >= kHeartbeat) eta += "  (last report " + clock_text(t - report_at_) + " ago)";
+    last_ = t;
+    if (tty_) {
+      print_line("\rdemo [%d/%d] %s %5.1f%%  %s  %s   ", k_, count_, name_.c_str(), 100 * fraction_,
+                 detail_.c_str(), eta.c_str());
+      live_ = true;
+    } else {
+      print_line("demo [%d/%d] %s %5.1f%%  %s  %s\n", k_, count_, name_.c_str(), 100 * fraction_,
+                 detail_.c_str(), eta.c_str());
+    }
+  }
+  void beat() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stop_) {
+      wake_.wait_for(lock, std::chrono::seconds(1));
+      if (stop_) break;
+      const double t = wall_now();
+      if (in_stage_ && have_report_ && t - printed_ >= kHeartbeat) show(t);
+    }
+  }
   void end_line() {
     if (live_) std::fprintf(stderr, "\n");
     live_ = false;
   }
+  std::mutex mu_;
+  std::condition_variable wake_;
+  bool stop_ = false;
   bool tty_;
   bool live_ = false;
+  bool in_stage_ = false, have_report_ = false;
   int k_ = 0, count_ = 0;
   int tenth_ = 0;
-  std::string name_;
-  double start_ = 0, last_ = -1;
+  std::string name_, detail_;
+  double start_ = 0, last_ = -1, printed_ = 0;
+  double fraction_ = 0, rest_ = -1, report_at_ = 0, left_at_report_ = -1;
+  std::thread ticker_;  // last: started once every other member is made
 };
 
 int run_demo(const DemoOptions& o) {
