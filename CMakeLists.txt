@@ -172,6 +172,10 @@ if(MODLOCO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# the Python module `modloco` (python/, docs/python.md): on by default when pybind11 and numpy are found for a
+# Python 3 interpreter. Off under the sanitizers: an ASan-built extension loads only into an interpreter started with
+# the ASan runtime preloaded (LD_PRELOAD), which the suite does not do.
+include(cmake/python.cmake)
 if(MODLOCO_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
