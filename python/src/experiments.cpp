@@ -399,7 +399,7 @@ void bind_experiments(py::module_& m) {
   m.def("_read_sweep", &read_sweep_py, py::arg("config"), py::arg("runs"));
 
   py::class_<LearnSettings>(m, "LearnSettings", "the settings of an on-line learning run that are not in the Scenario")
-      .def(py::init<>())
+      .def(py::init<>(), "the command line's defaults")
       .def_readwrite("seed", &LearnSettings::seed, "seed of every random stream")
       .def_readwrite("window", &LearnSettings::window, "each parameter set is measured over this time after its blend (s)")
       .def_readwrite("reward_time", &LearnSettings::reward_time, "rewards are distances scaled to this time (s)")

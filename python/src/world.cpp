@@ -195,7 +195,7 @@ void bind_world(py::module_& m) {
 
   py::class_<Controls>(m, "Controls", R"(What a controller writes for one module; it arrives holding the commands in
 force (the last step's), and what is written stays in force. Assign whole pairs: c.target = (yaw, pitch).)")
-      .def(py::init<>())
+      .def(py::init<>(), "commands (0, 0), wheels (0, 0), passive")
       .def_readwrite("target", &Controls::target, "joint targets (yaw, pitch) (rad), clamped to module.joint_limit")
       .def_readwrite("wheel", &Controls::wheel, "wheel motor speeds (left, right) (rad/s)")
       .def_readwrite("passive", &Controls::passive, "True: the joint motors produce no torque");
@@ -203,9 +203,15 @@ force (the last step's), and what is written stays in force. Assign whole pairs:
   py::class_<Controller, PyController, std::shared_ptr<Controller>>(m, "Controller", R"(A controller of modules in
 mode 2 (Mode.external). Subclass it and implement act(obs, controls): the World calls it every physics step for
 each module it drives, in module order, before the collision pass. Call Controller.__init__ in your __init__.)")
-      .def(py::init<>())
+      .def(py::init<>(), "call it from a subclass's __init__")
       .def("act", &Controller::act, py::arg("obs"), py::arg("controls"),
            "write this step's commands for obs.module into `controls` (a Controls)");
+
+  py::class_<BodyState>(m, "BodyState", "pose and velocities of one rigid body")
+      .def_property_readonly("position", [](const BodyState& b) { return b.pose.pos; }, "(m)")
+      .def_property_readonly("quaternion", [](const BodyState& b) { return b.pose.q; }, "(w, x, y, z)")
+      .def_readonly("linear_velocity", &BodyState::linvel, "(m/s)")
+      .def_readonly("angular_velocity", &BodyState::angvel, "(rad/s)");
 
   py::class_<World>(m, "World", R"(A physical world of modules in a circular arena (the seed's World, §5.1).
 Lengths in m, angles in rad, time in s; module ids are 0, 1, ... in the order added.)")
@@ -300,11 +306,6 @@ Lengths in m, angles in rad, time in s; module ids are 0, 1, ... in the order ad
                " s>";
       });
 
-  py::class_<BodyState>(m, "BodyState", "pose and velocities of one rigid body")
-      .def_property_readonly("position", [](const BodyState& b) { return b.pose.pos; }, "(m)")
-      .def_property_readonly("quaternion", [](const BodyState& b) { return b.pose.q; }, "(w, x, y, z)")
-      .def_readonly("linear_velocity", &BodyState::linvel, "(m/s)")
-      .def_readonly("angular_velocity", &BodyState::angvel, "(rad/s)");
 }
 
 }  // namespace modloco::python
