@@ -26,6 +26,8 @@
 
 namespace modloco::python {
 
+using namespace pybind11::literals;
+
 namespace {
 
 // Ctrl-C in Python: a progress call raises KeyboardInterrupt through the run (nothing half-written: results are
@@ -50,26 +52,28 @@ double budget_arg(const py::object& b, const char* option) {
   return s;
 }
 
+py::array_t<double> genes_array(const std::vector<double>& g) {
+  return py::array_t<double>(static_cast<py::ssize_t>(g.size()), g.data());
+}
+
 py::dict evaluation_dict(const Evaluation& e) {
-  py::dict d;
-  d["distance"] = e.distance;
-  d["fitness"] = e.fitness;
-  d["rejected"] = e.rejected;
-  d["accepted"] = !e.rejected;
-  d["reason"] = e.reason;
-  d["sim_seconds"] = e.sim_seconds;
-  d["max_rise"] = e.max_rise;
-  d["max_vertical_speed"] = e.max_vertical_speed;
-  d["max_airborne"] = e.max_airborne;
-  d["max_depth"] = e.max_depth;
-  d["max_joint_excess"] = e.max_joint_excess;
-  d["max_dock_gap"] = e.max_dock_gap;
-  d["solver_messages"] = e.solver_messages;
+  py::dict d("distance"_a = e.distance,
+             "fitness"_a = e.fitness,
+             "rejected"_a = e.rejected,
+             "accepted"_a = !e.rejected,
+             "reason"_a = e.reason,
+             "sim_seconds"_a = e.sim_seconds,
+             "max_rise"_a = e.max_rise,
+             "max_vertical_speed"_a = e.max_vertical_speed,
+             "max_airborne"_a = e.max_airborne,
+             "max_depth"_a = e.max_depth,
+             "max_joint_excess"_a = e.max_joint_excess,
+             "max_dock_gap"_a = e.max_dock_gap,
+             "solver_messages"_a = e.solver_messages);
   py::list finer;
   for (const auto& f : e.finer_runs) {
-    py::dict r;
-    r["step"] = f.step;
-    r["distance"] = f.distance;
+    py::dict r("step"_a = f.step,
+               "distance"_a = f.distance);
     finer.append(r);
   }
   d["finer_runs"] = finer;
@@ -161,7 +165,7 @@ py::dict run_dict(const optim::RunResult& r) {
   d["steps"] = r.steps;
   d["evaluations"] = r.evaluations;
   d["sim_seconds"] = r.sim_seconds;
-  d["best_genes"] = py::array_t<double>(static_cast<py::ssize_t>(r.best_genes.size()), r.best_genes.data());
+  d["best_genes"] = genes_array(r.best_genes);
   py::dict best;  // the optimiser's record of it; evaluate() of best.json gives every honesty check
   best["fitness"] = r.best.fitness;
   best["info"] = r.best.info;
@@ -202,13 +206,12 @@ py::dict optimise_py(const std::string& group, const py::object& scenario, const
     r = optimise_gait(o, [&](const optim::Progress& p) {
       if (progress.is_none()) return;
       py::gil_scoped_acquire gil;
-      py::dict d;
-      d["fraction"] = p.fraction;
-      d["step"] = p.step;
-      d["evaluations"] = p.evaluations;
-      d["sim_seconds"] = p.sim_seconds;
-      d["best_fitness"] = p.best_fitness;
-      d["current_fitness"] = p.current_fitness;
+      py::dict d("fraction"_a = p.fraction,
+                 "step"_a = p.step,
+                 "evaluations"_a = p.evaluations,
+                 "sim_seconds"_a = p.sim_seconds,
+                 "best_fitness"_a = p.best_fitness,
+                 "current_fitness"_a = p.current_fitness);
       progress(d);
     });
   }
@@ -295,24 +298,22 @@ py::dict learn_py(const std::string& group, const py::object& scenario, const st
       py::gil_scoped_acquire gil;
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
       if (progress.is_none()) return true;
-      py::dict d;
-      d["window"] = step.window;
-      d["time"] = step.time;
-      d["best"] = step.best;
-      d["reward"] = step.result->reward;
-      d["verdict"] = step.result->verdict;
+      py::dict d("window"_a = step.window,
+                 "time"_a = step.time,
+                 "best"_a = step.best,
+                 "reward"_a = step.result->reward,
+                 "verdict"_a = step.result->verdict);
       const py::object keep = progress(d);
       return keep.is_none() || keep.cast<bool>();
     });
   }
-  py::dict d;
-  d["windows"] = r.windows;
-  d["time"] = r.time;
-  d["best"] = r.best;
-  d["best_genes"] = py::array_t<double>(static_cast<py::ssize_t>(r.best_genes.size()), r.best_genes.data());
-  d["final_genes"] = py::array_t<double>(static_cast<py::ssize_t>(r.final_genes.size()), r.final_genes.data());
-  d["finished"] = r.finished;
-  d["resumed"] = r.resumed;
+  py::dict d("windows"_a = r.windows,
+             "time"_a = r.time,
+             "best"_a = r.best,
+             "best_genes"_a = genes_array(r.best_genes),
+             "final_genes"_a = genes_array(r.final_genes),
+             "finished"_a = r.finished,
+             "resumed"_a = r.resumed);
   return d;
 }
 
@@ -348,17 +349,16 @@ py::dict sweep_py(const std::string& config, const std::string& out, unsigned jo
     py::gil_scoped_release nogil;
     r = run_sweep(d, store, {local.get()}, so);
   }
-  py::dict res;
-  res["fingerprint"] = d.fingerprint;
-  res["runs"] = r.runs;
-  res["already"] = r.already;
-  res["done"] = r.done;
-  res["exploded"] = r.exploded;
-  res["interrupted"] = r.interrupted;
-  res["lost"] = r.lost.size();
-  res["figures"] = r.figures;
-  res["notes"] = store.notes();
-  res["rows"] = sweep_rows(store.records());
+  py::dict res("fingerprint"_a = d.fingerprint,
+               "runs"_a = r.runs,
+               "already"_a = r.already,
+               "done"_a = r.done,
+               "exploded"_a = r.exploded,
+               "interrupted"_a = r.interrupted,
+               "lost"_a = r.lost.size(),
+               "figures"_a = r.figures,
+               "notes"_a = store.notes(),
+               "rows"_a = sweep_rows(store.records()));
   return res;
 }
 
@@ -401,7 +401,8 @@ void bind_experiments(py::module_& m) {
   py::class_<LearnSettings>(m, "LearnSettings", "the settings of an on-line learning run that are not in the Scenario")
       .def(py::init<>(), "the command line's defaults")
       .def_readwrite("seed", &LearnSettings::seed, "seed of every random stream")
-      .def_readwrite("window", &LearnSettings::window, "each parameter set is measured over this time after its blend (s)")
+      .def_readwrite("window", &LearnSettings::window,
+                     "each parameter set is measured over this time after its blend (s)")
       .def_readwrite("reward_time", &LearnSettings::reward_time, "rewards are distances scaled to this time (s)")
       .def_readwrite("sigma", &LearnSettings::sigma, "random: a gene's step, share of its range (1)")
       .def_readwrite("gain", &LearnSettings::gain, "spsa: gene step per unit of estimated gradient")

@@ -9,6 +9,8 @@
 
 namespace modloco::python {
 
+using namespace pybind11::literals;
+
 namespace {
 
 const ParamInfo* info_of(const std::string& key) {
@@ -125,7 +127,8 @@ Values are checked as the command line's --set checks them: a bad key or value r
       "every key and its value, dotted keys in canonical order");
   sc.def("to_toml", &dump_toml, "the scenario as TOML, every key, units and ranges as comments (config --dump)");
   sc.def("config_hash", &config_hash, "16 hex digits identifying every value (recorded in result files)");
-  sc.def("validate", &validate, "check the cross-key constraints (e.g. the step against the period); raises ConfigError");
+  sc.def("validate", &validate,
+         "check the cross-key constraints (e.g. the step against the period); raises ConfigError");
   sc.def("copy", [](const Scenario& s) { return s; }, "an independent copy");
   sc.def("__copy__", [](const Scenario& s) { return s; });
   sc.def("__deepcopy__", [](const Scenario& s, const py::dict&) { return s; }, py::arg("memo"));
@@ -137,13 +140,12 @@ Values are checked as the command line's --set checks them: a bad key or value r
       [] {
         py::list out;
         for (const ParamInfo& p : parameter_table()) {
-          py::dict d;
-          d["key"] = p.key;
-          d["type"] = p.type;
-          d["min"] = p.min;
-          d["max"] = p.max;
-          d["unit"] = p.unit;
-          d["doc"] = p.doc;
+          py::dict d("key"_a = p.key,
+                     "type"_a = p.type,
+                     "min"_a = p.min,
+                     "max"_a = p.max,
+                     "unit"_a = p.unit,
+                     "doc"_a = p.doc);
           out.append(d);
         }
         return out;

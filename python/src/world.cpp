@@ -17,6 +17,8 @@
 
 namespace modloco::python {
 
+using namespace pybind11::literals;
+
 namespace {
 
 // the C++ side of a Python subclass of modloco.Controller: act() calls the Python method (taking the GIL)
@@ -61,11 +63,10 @@ py::dict bodies(const World& w) {
       }
       for (int k = 0; k < 4; ++k) Q(m, p, k) = has ? b.pose.q[k] : nan;
     }
-  py::dict d;
-  d["position"] = pos;
-  d["quaternion"] = quat;
-  d["linear_velocity"] = lin;
-  d["angular_velocity"] = ang;
+  py::dict d("position"_a = pos,
+             "quaternion"_a = quat,
+             "linear_velocity"_a = lin,
+             "angular_velocity"_a = ang);
   return d;
 }
 
@@ -94,30 +95,28 @@ py::dict observations(const World& w) {
     mode.mutable_at(m) = static_cast<int>(o.mode());
     mode_time.mutable_at(m) = o.mode_time();
   }
-  py::dict d;
-  d["time"] = w.time();
-  d["joint_angle"] = angle;
-  d["joint_velocity"] = rate;
-  d["motor_torque"] = torque;
-  d["touches_ground"] = ground;
-  d["touches_module"] = touch;
-  d["gravity"] = gravity;
-  d["neighbour"] = neighbour;
-  d["wheel_speed"] = wheel;
-  d["mode"] = mode;
-  d["mode_time"] = mode_time;
+  py::dict d("time"_a = w.time(),
+             "joint_angle"_a = angle,
+             "joint_velocity"_a = rate,
+             "motor_torque"_a = torque,
+             "touches_ground"_a = ground,
+             "touches_module"_a = touch,
+             "gravity"_a = gravity,
+             "neighbour"_a = neighbour,
+             "wheel_speed"_a = wheel,
+             "mode"_a = mode,
+             "mode_time"_a = mode_time);
   return d;
 }
 
 py::dict metrics_dict(const AssemblyMetrics& a) {
-  py::dict d;
-  d["components"] = a.components;
-  d["mean_group_size"] = a.mean_group_size;
-  d["mean_connections_per_module"] = a.mean_connections_per_module;
-  d["docks"] = a.docks;
-  d["largest_group"] = a.largest_group;
-  d["singletons"] = a.singletons;
-  d["mean_docked_group_size"] = a.mean_docked_group_size;
+  py::dict d("components"_a = a.components,
+             "mean_group_size"_a = a.mean_group_size,
+             "mean_connections_per_module"_a = a.mean_connections_per_module,
+             "docks"_a = a.docks,
+             "largest_group"_a = a.largest_group,
+             "singletons"_a = a.singletons,
+             "mean_docked_group_size"_a = a.mean_docked_group_size);
   return d;
 }
 
@@ -134,11 +133,10 @@ py::dict dock_graph(const World& w) {
     edges.mutable_at(i, 3) = static_cast<int>(d.b.face);
     time.mutable_at(i) = d.time;
   }
-  py::dict out;
-  out["edges"] = edges;
-  out["time"] = time;
-  out["groups"] = groups(w.module_count(), docks);
-  out["metrics"] = metrics_dict(assembly_metrics(w.module_count(), docks));
+  py::dict out("edges"_a = edges,
+               "time"_a = time,
+               "groups"_a = groups(w.module_count(), docks),
+               "metrics"_a = metrics_dict(assembly_metrics(w.module_count(), docks)));
   return out;
 }
 

@@ -27,3 +27,10 @@ def cli(*args, check=True):
 def read(path):
     with open(path, "rb") as f:
         return f.read()
+
+
+def write(path, text):
+    """write a small input file; returns its path"""
+    with open(path, "w") as f:
+        f.write(text)
+    return path

@@ -6,7 +6,7 @@ import unittest
 import numpy as np
 
 import modloco
-from helpers import cli, read, scratch
+from helpers import cli, read, scratch, write
 
 SMALL = {"assembly.modules": 5, "assembly.time": 3.0, "assembly.seed": 11, "world.arena_radius": 0.2}
 SHORT_GAIT = {"locomotion.settle": 0.5, "locomotion.transition": 0.5, "locomotion.eval_time": 1.0}
@@ -48,9 +48,7 @@ class AssembleTest(unittest.TestCase):
 
     def test_bad_output_folder_writes_nothing(self):
         d = scratch("assemble_bad_out")
-        blocker = os.path.join(d, "file")
-        with open(blocker, "w") as f:
-            f.write("x")
+        blocker = write(os.path.join(d, "file"), "x")
         with self.assertRaises(modloco.OutputDirError):
             modloco.assemble(SMALL, out=os.path.join(blocker, "sub"), plot=False)
 
@@ -122,10 +120,9 @@ class GaitsTest(unittest.TestCase):
 class SweepTest(unittest.TestCase):
     def test_sweep_rows(self):
         d = scratch("sweep_py")
-        config = os.path.join(d, "s.toml")
-        with open(config, "w") as f:
-            f.write('[sweep]\ncommand = "assemble"\nseed = 7\nrepetitions = 1\n[base]\nassembly.modules = 4\n'
-                    "assembly.time = 1.0\nworld.arena_radius = 0.2\n[vary]\ndock.l_max_cm = [0.2, 1.0]\n")
+        config = write(os.path.join(d, "s.toml"),
+                       '[sweep]\ncommand = "assemble"\nseed = 7\nrepetitions = 1\n[base]\nassembly.modules = 4\n'
+                       "assembly.time = 1.0\nworld.arena_radius = 0.2\n[vary]\ndock.l_max_cm = [0.2, 1.0]\n")
         out = os.path.join(d, "out")
         r = modloco.sweep(config, out, jobs=1, plot=False)
         self.assertEqual((r["runs"], r["done"], r["lost"]), (2, 2, 0))

@@ -3,7 +3,7 @@ import os
 import unittest
 
 import modloco
-from helpers import cli, scratch
+from helpers import cli, scratch, write
 
 
 class ScenarioTest(unittest.TestCase):
@@ -69,15 +69,11 @@ class ScenarioTest(unittest.TestCase):
 
     def test_toml_file_with_overrides_and_its_errors(self):
         d = scratch("scenario_toml")
-        good = os.path.join(d, "good.toml")
-        with open(good, "w") as f:
-            f.write("[dock]\nl_max_cm = 0.6\n[assembly]\nmodules = 8\n")
+        good = write(os.path.join(d, "good.toml"), "[dock]\nl_max_cm = 0.6\n[assembly]\nmodules = 8\n")
         s = modloco.Scenario.from_toml(good, {"assembly.seed": 4})
         self.assertEqual((s["dock.l_max_cm"], s["assembly.modules"], s["assembly.seed"]), (0.6, 8, 4))
         self.assertEqual(s.to_toml(), cli("config", "--dump", "--config", good, "--set", "assembly.seed=4").stdout)
-        bad = os.path.join(d, "bad.toml")
-        with open(bad, "w") as f:
-            f.write("[dock]\nl_max_cm = 0.6\nfoo = 1\n")
+        bad = write(os.path.join(d, "bad.toml"), "[dock]\nl_max_cm = 0.6\nfoo = 1\n")
         with self.assertRaises(modloco.ConfigError) as c:
             modloco.Scenario.from_toml(bad)
         self.assertEqual((c.exception.file, c.exception.line, c.exception.key), (bad, 3, "dock.foo"))

@@ -7,7 +7,7 @@ import numpy as np
 
 import modloco
 from modloco import Face, Mode, Part
-from helpers import read, scratch
+from helpers import read, scratch, write
 
 
 def chain(legs=False, mode=Mode.external):
@@ -91,9 +91,7 @@ class WorldTest(unittest.TestCase):
 
     def test_a_broken_world_file_names_the_field(self):
         d = scratch("world_bad")
-        path = os.path.join(d, "w.json")
-        with open(path, "w") as f:
-            f.write('{"format": "modloco-world", "version": 1}')
+        path = write(os.path.join(d, "w.json"), '{"format": "modloco-world", "version": 1}')
         with self.assertRaises(modloco.WorldFileError) as c:
             modloco.World.load(path)
         self.assertIsInstance(c.exception, ValueError)
