@@ -53,6 +53,22 @@ class AssembleTest(unittest.TestCase):
             modloco.assemble(SMALL, out=os.path.join(blocker, "sub"), plot=False)
 
 
+    def test_an_exception_in_progress_stops_the_run_and_writes_nothing(self):
+        # the path Ctrl-C takes: KeyboardInterrupt raised at a progress call
+        out = scratch("assemble_interrupted")
+        seen = []
+
+        def progress(fraction, time, until, docks):
+            seen.append(time)
+            if len(seen) == 3:
+                raise KeyboardInterrupt
+
+        with self.assertRaises(KeyboardInterrupt):
+            modloco.assemble(SMALL, out=out, plot=False, progress=progress)
+        self.assertEqual(len(seen), 3)
+        self.assertEqual(os.listdir(out), [])
+
+
 class GaitTest(unittest.TestCase):
     def test_evaluate_a_shipped_gait_with_every_check(self):
         e = modloco.evaluate("chain4-network-1m", overrides=SHORT_GAIT)
