@@ -51,7 +51,9 @@ void validate(const Scenario& s);
 std::string dump_toml(const Scenario& s);
 /// parameter table as a Markdown table (docs/parameters.md)
 std::string parameters_markdown();
-/// 16 hex digits identifying every parameter value (FNV-1a of the canonical dump without comments)
+/// 16 hex digits identifying every parameter value (FNV-1a of the canonical dump without comments). Keys added
+/// after the hash was defined (cpg.adapt_rule, locomotion.phase_genome) count only when set away from their
+/// default, so a scenario that leaves them alone keeps the hash it had before they existed.
 std::string config_hash(const Scenario& s);
 
 }  // namespace modloco

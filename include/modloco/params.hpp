@@ -155,6 +155,7 @@ struct CpgParams {
   bool tied_backward_error = false; ///< type c: also descend E_j through the tie (false: E_i only, the seed's)
   double amplitude_gain = 0;        ///< lambda of the amplitude term of the error (1); 0 = the seed's error
   double amplitude_control = 0;     ///< rate of the amplitude regulation (1/s); 0 = the seed's oscillator
+  std::string adapt_rule = "seed";  ///< adaptive links: "seed" (Eq 3.8-3.11) or "phase" (docs/oscillators.md §9)
 };
 
 /// the quadruped gait-transition experiment (seed §3.5); phases are phi_ij in cycles
@@ -203,6 +204,9 @@ struct LocomotionParams {
   double half_step_tolerance = 0.3; ///< each finer-step re-run may differ by this share of the distance (1)
   double half_step_min = 0.1;       ///< the finer-step re-runs are done for distances above this (m)
   int step_checks = 2;              ///< re-runs at the step halved 1..this many times (h/2, h/4, ...); 0: none
+  /// layout of the phase encoding's genome: "seed" (one target per link, 9n - 4 genes), "per_oscillator" (one
+  /// phase per oscillator, targets their differences) or "tree" (targets of a spanning tree's links only)
+  std::string phase_genome = "seed";
 };
 
 /// every parameter of one scenario

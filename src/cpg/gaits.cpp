@@ -121,7 +121,7 @@ std::array<double, 4> gait_targets(const GaitsParams& g, int gait) {
 }
 
 Algorithm main_algorithm(const Scenario& s) {
-  return {s.cpg.amplitude_gain, s.cpg.amplitude_control, AdaptRule::seed};
+  return {s.cpg.amplitude_gain, s.cpg.amplitude_control, parse_adapt_rule(s.cpg.adapt_rule)};
 }
 
 Algorithm improved_algorithm(const Scenario& s) {
@@ -135,6 +135,11 @@ void validate_gaits(const Scenario& s) {
     parse_link_type(c.link_type);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(src, 0, "cpg.link_type", e.what());
+  }
+  try {
+    parse_adapt_rule(c.adapt_rule);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(src, 0, "cpg.adapt_rule", e.what());
   }
 
   const double period = 1 / s.gaits.frequency;

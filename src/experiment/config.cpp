@@ -424,6 +424,12 @@ std::string get_param(const Scenario& s, std::string_view key) {
 
 void validate(const Scenario& s) {
   const std::string src = "scenario";
+  if (s.cpg.adapt_rule != "seed" && s.cpg.adapt_rule != "phase")
+    throw ConfigError(src, 0, "cpg.adapt_rule", "'" + s.cpg.adapt_rule + "' is not \"seed\" or \"phase\"");
+  if (s.locomotion.phase_genome != "seed" && s.locomotion.phase_genome != "per_oscillator" &&
+      s.locomotion.phase_genome != "tree")
+    throw ConfigError(src, 0, "locomotion.phase_genome",
+                      "'" + s.locomotion.phase_genome + "' is not \"seed\", \"per_oscillator\" or \"tree\"");
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
@@ -485,7 +491,12 @@ std::string parameters_markdown() {
 
 std::string config_hash(const Scenario& s) {
   std::uint64_t h = fnv1a("modloco-config-v1");
-  for (const auto& p : detail::registry().params()) h = fnv1a(p.info.key + "=" + get_param(s, p.info.key) + "\n", h);
+  const Scenario defaults;
+  for (const auto& p : detail::registry().params()) {
+    const std::string value = get_param(s, p.info.key);
+    if (!p.hashed_at_default && value == get_param(defaults, p.info.key)) continue;
+    h = fnv1a(p.info.key + "=" + value + "\n", h);
+  }
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;

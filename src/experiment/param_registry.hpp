@@ -19,6 +19,9 @@ struct ParamDesc {
   ParamInfo info;
   std::function<Value(const Scenario&)> get;
   std::function<void(Scenario&, const Value&)> set;
+  /// false for a key added after the config hash was defined: it enters the hash only when set away from its
+  /// default, so that every scenario that could be written before it keeps its hash (resume, sweep ids)
+  bool hashed_at_default = true;
 };
 
 class ParamRegistry {
@@ -44,6 +47,8 @@ class ParamRegistry {
     };
     params_.push_back(std::move(d));
   }
+  /// the key added last came after the config hash was defined (ParamDesc::hashed_at_default)
+  void added_after_hash() { params_.back().hashed_at_default = false; }
   const std::vector<ParamDesc>& params() const { return params_; }
 
  private:

@@ -28,6 +28,9 @@ void register_cpg_params(ParamRegistry& r) {
         "weight of the amplitude term in the error (0: the seed's)");
   r.add("cpg.amplitude_control", &S::cpg, &C::amplitude_control, 0, 1000, "1/s",
         "rate of the amplitude regulation through E (0: the seed's oscillator)");
+  r.add("cpg.adapt_rule", &S::cpg, &C::adapt_rule, 0, 0, "",
+        "\"seed\" (Eq 3.8-3.11) or \"phase\": how adaptive links set their weights");
+  r.added_after_hash();
 
   r.add("gaits.frequency", &S::gaits, &G::frequency, 1e-3, 100, "Hz", "oscillator frequency");
   r.add("gaits.amplitude_deg", &S::gaits, &G::amplitude_deg, 1e-3, 90, "deg", "limit-cycle amplitude");

@@ -37,6 +37,9 @@ void register_locomotion_params(ParamRegistry& r) {
         "distance above which the finer-step re-runs are done");
   r.add("locomotion.step_checks", &S::locomotion, &L::step_checks, 0, 4, "",
         "re-runs at the step halved 1..this many times");
+  r.add("locomotion.phase_genome", &S::locomotion, &L::phase_genome, 0, 0, "",
+        "phase encoding's genome: \"seed\", \"per_oscillator\" or \"tree\"");
+  r.added_after_hash();
 }
 
 }  // namespace modloco::detail

@@ -18,6 +18,7 @@ LocomotionCpg locomotion_cpg(const CpgParams& c, double step) {
   l.adapt.epoch = c.epoch;
   l.adapt.amplitude_gain = c.amplitude_gain;
   l.adapt.tied_backward_error = c.tied_backward_error;
+  l.adapt.rule = cpg::parse_adapt_rule(c.adapt_rule);  // validate(Scenario) has refused any other text
   l.alpha = c.alpha;
   l.link_type = c.link_type;
   return l;

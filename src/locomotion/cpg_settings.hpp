@@ -11,13 +11,14 @@ namespace modloco {
 /// everything a locomotion network takes from the cpg.* keys
 struct LocomotionCpg {
   cpg::NetworkSettings network;  ///< integration; network.step is the physics step (cpg.step is not used)
-  cpg::AdaptParams adapt;        ///< adaptive links (phase encoding)
+  cpg::AdaptParams adapt;        ///< adaptive links (phase encoding), their rule from cpg.adapt_rule
   double alpha = 2;              ///< cpg.alpha, attraction to the limit cycle (1)
   std::string link_type = "c";   ///< cpg.link_type of the adaptive links, parsed where they are made (phase
                                  ///< encoding only: other encodings never read it)
 };
 
-/// the settings of a locomotion network stepping at `step` (s)
+/// the settings of a locomotion network stepping at `step` (s); throws std::invalid_argument for a cpg.adapt_rule
+/// that is not "seed" or "phase"
 LocomotionCpg locomotion_cpg(const CpgParams& c, double step);
 
 }  // namespace modloco

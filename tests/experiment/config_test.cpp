@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <string>
+#include <tuple>
+#include <utility>
+
 #include "modloco/config.hpp"
 
 using namespace modloco;
@@ -107,4 +111,41 @@ TEST(Config, SetParamRefusesBadText) {
   EXPECT_THROW(set_param(s, "dock.l_max_cm", "0.4cm", "--set"), ConfigError);
   EXPECT_THROW(set_param(s, "dock.nope", "1", "--set"), ConfigError);
   EXPECT_THROW(set_param(s, "world.iterations", "1e3", "--set"), ConfigError);
+}
+
+// issue 19's two choices are checked with the scenario, so that optimise and evaluate refuse them with exit 2
+TEST(Config, AdaptRuleAndPhaseGenomeAreCheckedNamingTheKey) {
+  for (const auto& [key, bad, good] : {std::tuple{"cpg.adapt_rule", "fast", "phase"},
+                                       std::tuple{"locomotion.phase_genome", "ring", "tree"},
+                                       std::tuple{"locomotion.phase_genome", "per_oscillator ", "per_oscillator"}}) {
+    Scenario s;
+    set_param(s, key, good, "--set");
+    EXPECT_NO_THROW(validate(s)) << key << " = " << good;
+    set_param(s, key, bad, "--set");
+    try {
+      validate(s);
+      FAIL() << key << " = '" << bad << "' accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), key);
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  }
+}
+
+// keys added after the config hash was defined count only away from their default: a scenario that leaves them
+// alone has the hash it had before they existed (old runs resume, sweep ids stay), one that sets them does not
+TEST(Config, KeysAddedLaterChangeTheHashOnlyAwayFromTheirDefault) {
+  const Scenario defaults;
+  for (const auto& [key, other] :
+       {std::pair{"cpg.adapt_rule", "phase"}, std::pair{"locomotion.phase_genome", "tree"}}) {
+    Scenario s;
+    set_param(s, key, get_param(defaults, key), "--set");
+    EXPECT_EQ(config_hash(s), config_hash(defaults)) << key;
+    set_param(s, key, other, "--set");
+    EXPECT_NE(config_hash(s), config_hash(defaults)) << key;
+    Scenario t;
+    apply_toml(t, dump_toml(s), "dump");
+    EXPECT_EQ(get_param(t, key), other);
+    EXPECT_EQ(config_hash(t), config_hash(s));
+  }
 }

@@ -16,12 +16,13 @@ auto fields(const LocomotionCpg& l) {
   const cpg::AdaptParams& a = l.adapt;
   return std::tuple{n.step, n.abs_tol, n.rel_tol, n.amplitude_floor, n.max_amplitude, n.amplitude_control,
                     a.eta, a.interval, a.momentum, a.epoch_updating, a.epoch, a.amplitude_gain,
-                    a.tied_backward_error, l.alpha, l.link_type};
+                    a.tied_backward_error, a.rule, l.alpha, l.link_type};
 }
 
 // a value of the key other than its default, inside its range
 std::string other_value(const ParamInfo& p, const Scenario& s) {
   if (p.type == "bool") return get_param(s, p.key) == "true" ? "false" : "true";
+  if (p.key == "cpg.adapt_rule") return get_param(s, p.key) == "seed" ? "phase" : "seed";
   if (p.type == "string") return get_param(s, p.key) == "a" ? "b" : "a";
   const double mid = (p.min + p.max) / 2;
   return std::to_string(std::stod(get_param(s, p.key)) == mid ? p.min : mid);
@@ -46,13 +47,21 @@ TEST(LocomotionCpg, EveryCpgKeyReachesTheLocomotionNetwork) {
     }
     EXPECT_NE(fields(l), reference) << p.key << " does not reach the locomotion network";
   }
-  EXPECT_EQ(keys, 15);  // a new cpg.* key is tested here too
+  EXPECT_EQ(keys, 16);  // a new cpg.* key is tested here too
 }
 
 TEST(LocomotionCpg, TiedBackwardErrorIsCarried) {
   Scenario s;
   set_param(s, "cpg.tied_backward_error", "true", "test");
   EXPECT_TRUE(locomotion_cpg(s.cpg, 0.001).adapt.tied_backward_error);
+}
+
+// the phase rule of docs/oscillators.md section 9, selectable from a scenario (issue 19); the seed's by default
+TEST(LocomotionCpg, AdaptRuleIsCarriedAndTheSeedsByDefault) {
+  Scenario s;
+  EXPECT_EQ(locomotion_cpg(s.cpg, 0.001).adapt.rule, cpg::AdaptRule::seed);
+  set_param(s, "cpg.adapt_rule", "phase", "test");
+  EXPECT_EQ(locomotion_cpg(s.cpg, 0.001).adapt.rule, cpg::AdaptRule::phase);
 }
 
 }  // namespace

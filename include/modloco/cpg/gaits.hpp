@@ -36,7 +36,7 @@ struct Algorithm {
   AdaptRule rule = AdaptRule::seed;  ///< how the links adapt (AdaptParams::rule)
 };
 
-/// the seed's algorithm as configured (cpg.amplitude_gain, cpg.amplitude_control)
+/// the algorithm as configured (cpg.amplitude_gain, cpg.amplitude_control, cpg.adapt_rule: the seed's by default)
 Algorithm main_algorithm(const Scenario& s);
 /// the improved variant (gaits.improved_gain, gaits.improved_control)
 Algorithm improved_algorithm(const Scenario& s);
