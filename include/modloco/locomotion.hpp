@@ -36,12 +36,27 @@ struct Wiring {
 };
 Wiring wire_group(int modules, const std::vector<Dock>& docks);
 
-/// genes of a genome for this wiring: network 8n + 8 sum(deg) (176 for the seed's 8-chain), phase
-/// n + 4 (docks) + 4n (68), harmonic 6n
-std::size_t genome_size(const Wiring& w, Encoding e);
+/// how the phase encoding lays out its target phase differences (locomotion.phase_genome, docs/locomotion.md)
+enum class PhaseGenome {
+  seed,            ///< one target per wired pair, drawn independently: around a loop they need not close (§4.1.2)
+  per_oscillator,  ///< one phase theta_k per oscillator; every wired pair's target is theta_i - theta_j
+  tree,            ///< one target per link of a spanning tree of the oscillators, and only those links adapt
+};
+const char* to_string(PhaseGenome g);
+/// "seed", "per_oscillator" or "tree"; throws std::invalid_argument otherwise
+PhaseGenome parse_phase_genome(const std::string& s);
+
+/// the spanning tree of the oscillators that PhaseGenome::tree adapts, as entries of Wiring::pairs in their
+/// order: every module's own pair, and for each dock the link between the two pitch oscillators (2a + 1,
+/// 2b + 1) unless it would close a loop (a group whose docks form a cycle)
+std::vector<std::pair<int, int>> spanning_tree(const Wiring& w);
+
+/// genes of a genome for this wiring: network 8n + 8 sum(deg) (176 for the seed's 8-chain), harmonic 6n;
+/// phase with the seed's layout n + 4 (docks) + 4n (68), per_oscillator 6n (48), tree 4n + 2n - 1 (47)
+std::size_t genome_size(const Wiring& w, Encoding e, PhaseGenome layout = PhaseGenome::seed);
 
 /// where each module's genes start: module m owns [blocks[m], blocks[m + 1]); blocks.back() == genome_size
-std::vector<std::size_t> genome_blocks(const Wiring& w, Encoding e);
+std::vector<std::size_t> genome_blocks(const Wiring& w, Encoding e, PhaseGenome layout = PhaseGenome::seed);
 
 /// one decoded oscillator
 struct OscGene {
@@ -57,12 +72,16 @@ struct Gait {
   std::vector<OscGene> osc;              ///< one per oscillator
   /// network: (a_ij, b_ij) for each i and each j in neighbours[i], in that order (flattened per oscillator)
   std::vector<std::vector<std::pair<double, double>>> coupling;
-  /// phase: target phi_ij (cycles, in [-1/2, 1/2)) for each entry of Wiring::pairs
+  /// phase: the oscillator pairs (i, j) joined by adaptive links: Wiring::pairs, or spanning_tree() for the
+  /// tree layout
+  std::vector<std::pair<int, int>> phase_links;
+  /// phase: target phi_ij = (theta_i - theta_j) / 2 pi (cycles, in [-1/2, 1/2)) for each entry of phase_links
   std::vector<double> phase_target;
 };
 
 /// decode normalised genes (each clamped into [0, 1]) with the seed's ranges: x~ in [-pi/4, pi/4],
-/// a, b in [-2, 2], 0 < sqrt(E) <= limit - |x~|; throws std::invalid_argument on a wrong length
+/// a, b in [-2, 2], 0 < sqrt(E) <= limit - |x~|, phases theta in [0, 1) cycles; the phase encoding's layout is
+/// p.phase_genome. Throws std::invalid_argument on a wrong length or an unknown layout
 Gait decode(const Wiring& w, Encoding e, const std::vector<double>& genes, const LocomotionParams& p,
             double joint_limit);
 

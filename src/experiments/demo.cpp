@@ -344,7 +344,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
     const Wiring w = wire_group(static_cast<int>(group->modules.size()), group->docks);
     done(std::to_string(choice.modules.size()) + " modules (" + list_text(choice.modules) + "), " +
                   std::to_string(choice.docks) + " docks, " + std::to_string(w.neighbours.size()) +
-                  " oscillators, " + std::to_string(genome_size(w, encoding)) + " genes (" +
+                  " oscillators, " + std::to_string(genome_size(w, encoding, parse_phase_genome(s.locomotion.phase_genome))) + " genes (" +
                   to_string(encoding) + ")" +
                   (choice.ties.empty() ? ""
                                        : "; " + std::to_string(choice.ties.size()) +

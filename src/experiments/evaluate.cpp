@@ -97,10 +97,10 @@ EvaluateResult evaluate_saved_gait(const EvaluateSettings& o) {
   }
   const WorldState group = optim::load_gait_group(group_path, s);
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
-  if (genes.size() != genome_size(w, e))
+  const std::size_t wanted = genome_size(w, e, parse_phase_genome(s.locomotion.phase_genome));
+  if (genes.size() != wanted)
     throw ConfigError(o.params, 0, "genes",
-                      std::to_string(genes.size()) + " genes; the group needs " +
-                          std::to_string(genome_size(w, e)));
+                      std::to_string(genes.size()) + " genes; the group needs " + std::to_string(wanted));
   result.evaluation = evaluate_genes(s, group, e, genes);
   return result;
 }

@@ -28,6 +28,22 @@ Encoding parse_encoding(const std::string& s) {
   throw std::invalid_argument("unknown encoding '" + s + "' (network, phase or harmonic)");
 }
 
+const char* to_string(PhaseGenome g) {
+  switch (g) {
+    case PhaseGenome::seed: return "seed";
+    case PhaseGenome::per_oscillator: return "per_oscillator";
+    case PhaseGenome::tree: return "tree";
+  }
+  return "?";
+}
+
+PhaseGenome parse_phase_genome(const std::string& s) {
+  if (s == "seed") return PhaseGenome::seed;
+  if (s == "per_oscillator") return PhaseGenome::per_oscillator;
+  if (s == "tree") return PhaseGenome::tree;
+  throw std::invalid_argument("unknown phase genome '" + s + "' (seed, per_oscillator or tree)");
+}
+
 Wiring wire_group(int modules, const std::vector<Dock>& docks) {
   Wiring w;
   w.modules = modules;
@@ -54,15 +70,42 @@ Wiring wire_group(int modules, const std::vector<Dock>& docks) {
   return w;
 }
 
+std::vector<std::pair<int, int>> spanning_tree(const Wiring& w) {
+  // union-find over the oscillators; a module's own pair always joins two trees, since it comes first per module
+  std::vector<int> root(w.neighbours.size());
+  for (std::size_t k = 0; k < root.size(); ++k) root[k] = static_cast<int>(k);
+  auto find = [&](int k) {
+    while (root[k] != k) k = root[k] = root[root[k]];
+    return k;
+  };
+  std::vector<std::pair<int, int>> tree;
+  for (const auto& [i, j] : w.pairs) {
+    const bool own = i / 2 == j / 2;
+    if (!own && (i % 2 == 0 || j % 2 == 0)) continue;  // a dock's yaw links: the pitch link carries the dock
+    const int a = find(i), b = find(j);
+    if (a == b) continue;
+    root[a] = b;
+    tree.emplace_back(i, j);
+  }
+  return tree;
+}
+
 namespace {
+// the links whose targets a phase genome holds, in gene order
+std::vector<std::pair<int, int>> phase_links(const Wiring& w, PhaseGenome layout) {
+  return layout == PhaseGenome::tree ? spanning_tree(w) : w.pairs;
+}
+
 // genes of module m under encoding e
-std::size_t module_genes(const Wiring& w, Encoding e, int m) {
+std::size_t module_genes(const Wiring& w, Encoding e, PhaseGenome layout, const std::vector<std::pair<int, int>>& links,
+                         int m) {
   switch (e) {
     case Encoding::network:
       return 4 + 2 * (w.neighbours[2 * m].size() + w.neighbours[2 * m + 1].size());
     case Encoding::phase: {
-      std::size_t owned = 0;  // pairs listed under module m: its intra pair and 4 per dock it leads
-      for (const auto& [i, j] : w.pairs) owned += i / 2 == m;
+      if (layout == PhaseGenome::per_oscillator) return 6;  // E, x~ and theta of each oscillator
+      std::size_t owned = 0;  // links listed under module m: its intra pair and those of the docks it leads
+      for (const auto& [i, j] : links) owned += i / 2 == m;
       return 4 + owned;
     }
     case Encoding::harmonic: return 6;
@@ -71,23 +114,23 @@ std::size_t module_genes(const Wiring& w, Encoding e, int m) {
 }
 }  // namespace
 
-std::size_t genome_size(const Wiring& w, Encoding e) {
-  std::size_t n = 0;
-  for (int m = 0; m < w.modules; ++m) n += module_genes(w, e, m);
-  return n;
+std::size_t genome_size(const Wiring& w, Encoding e, PhaseGenome layout) {
+  return genome_blocks(w, e, layout).back();
 }
 
-std::vector<std::size_t> genome_blocks(const Wiring& w, Encoding e) {
+std::vector<std::size_t> genome_blocks(const Wiring& w, Encoding e, PhaseGenome layout) {
+  const auto links = e == Encoding::phase ? phase_links(w, layout) : std::vector<std::pair<int, int>>{};
   std::vector<std::size_t> b{0};
-  for (int m = 0; m < w.modules; ++m) b.push_back(b.back() + module_genes(w, e, m));
+  for (int m = 0; m < w.modules; ++m) b.push_back(b.back() + module_genes(w, e, layout, links, m));
   return b;
 }
 
 Gait decode(const Wiring& w, Encoding e, const std::vector<double>& genes, const LocomotionParams& p,
             double joint_limit) {
-  if (genes.size() != genome_size(w, e))
+  const PhaseGenome layout = parse_phase_genome(p.phase_genome);
+  if (genes.size() != genome_size(w, e, layout))
     throw std::invalid_argument("decode: " + std::to_string(genes.size()) + " genes, the " + to_string(e) +
-                                " encoding of this group has " + std::to_string(genome_size(w, e)));
+                                " encoding of this group has " + std::to_string(genome_size(w, e, layout)));
   Gait g;
   g.encoding = e;
   g.frequency = p.frequency;
@@ -103,6 +146,8 @@ Gait decode(const Wiring& w, Encoding e, const std::vector<double>& genes, const
   auto reference = [&] { return -x_ref_max + 2 * x_ref_max * next(); };
   // 0 < sqrt(E) <= limit - |x~|: the smallest amplitude is 1 % of the room left, so E is never 0
   auto room = [&](double x_ref) { return std::max(0.0, joint_limit - std::abs(x_ref)); };
+  if (e == Encoding::phase) g.phase_links = phase_links(w, layout);
+  std::vector<double> theta;  // per_oscillator: each oscillator's phase (cycles)
   for (int m = 0; m < w.modules; ++m) {
     for (int o = 2 * m; o < 2 * m + 2; ++o) {
       OscGene& og = g.osc[o];
@@ -122,11 +167,18 @@ Gait decode(const Wiring& w, Encoding e, const std::vector<double>& genes, const
           const double ga = next(), gb = next();
           g.coupling[o].emplace_back(-2 + 4 * ga, -2 + 4 * gb);
         }
+      if (e == Encoding::phase && layout == PhaseGenome::per_oscillator) theta.push_back(next());
     }
-    if (e == Encoding::phase)
-      for (const auto& [i, j] : w.pairs)
+    if (e == Encoding::phase && layout != PhaseGenome::per_oscillator)
+      for (const auto& [i, j] : g.phase_links)
         if (i / 2 == m) g.phase_target.push_back(next() - 0.5);
   }
+  // differences of one phase per oscillator: around any loop they add up to a whole number of cycles
+  if (e == Encoding::phase && layout == PhaseGenome::per_oscillator)
+    for (const auto& [i, j] : g.phase_links) {
+      const double d = theta[i] - theta[j];
+      g.phase_target.push_back(d - std::floor(d + 0.5));
+    }
   return g;
 }
 
@@ -150,9 +202,9 @@ class Drive {
                          g.coupling[i][j].first, g.coupling[i][j].second);
     } else {
       const cpg::LinkType type = cpg::parse_link_type(c.link_type);
-      for (std::size_t k = 0; k < w.pairs.size(); ++k)
-        net_->add_adaptive_link(static_cast<std::size_t>(w.pairs[k].first),
-                                static_cast<std::size_t>(w.pairs[k].second), g.phase_target[k], type, c.adapt);
+      for (std::size_t k = 0; k < g.phase_links.size(); ++k)
+        net_->add_adaptive_link(static_cast<std::size_t>(g.phase_links[k].first),
+                                static_cast<std::size_t>(g.phase_links[k].second), g.phase_target[k], type, c.adapt);
     }
   }
 
@@ -199,6 +251,9 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   if (gait.osc.size() != wiring.neighbours.size())
     throw std::invalid_argument("evaluate_gait: the gait has " + std::to_string(gait.osc.size()) +
                                 " oscillators, the group needs " + std::to_string(wiring.neighbours.size()));
+  if (gait.encoding == Encoding::phase && gait.phase_target.size() != gait.phase_links.size())
+    throw std::invalid_argument("evaluate_gait: the gait has " + std::to_string(gait.phase_target.size()) +
+                                " phase targets for " + std::to_string(gait.phase_links.size()) + " adaptive links");
   Drive drive(s, wiring, gait, dt);
   const double limit = s.module.joint_limit;
 

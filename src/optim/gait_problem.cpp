@@ -49,21 +49,24 @@ Encoding default_encoding(const std::string& algo) {
   return Encoding::harmonic;
 }
 
-std::string gait_problem_name(const WorldState& group, Encoding e) {
-  return std::string("gait/") + to_string(e) + "/" + std::to_string(group.modules.size());
+std::string gait_problem_name(const WorldState& group, Encoding e, PhaseGenome layout) {
+  std::string name = std::string("gait/") + to_string(e);
+  if (e == Encoding::phase && layout != PhaseGenome::seed) name += std::string("-") + to_string(layout);
+  return name + "/" + std::to_string(group.modules.size());
 }
 
 Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e) {
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  const PhaseGenome layout = parse_phase_genome(s.locomotion.phase_genome);
   Problem p;
-  p.name = gait_problem_name(group, e);
+  p.name = gait_problem_name(group, e, layout);
   char label[96];
   std::snprintf(label, sizeof label, "fitness: distance covered in %g s (m)", s.locomotion.eval_time);
   p.fitness_label = label;
-  const std::size_t n = genome_size(w, e);
+  const std::size_t n = genome_size(w, e, layout);
   p.lower.assign(n, 0.0);
   p.upper.assign(n, 1.0);
-  const auto b = genome_blocks(w, e);
+  const auto b = genome_blocks(w, e, layout);
   for (std::size_t m = 0; m + 1 < b.size(); ++m) {
     std::vector<std::size_t> block;
     for (std::size_t k = b[m]; k < b[m + 1]; ++k) block.push_back(k);

@@ -203,3 +203,176 @@ TEST(Locomotion, PhaseTargetsLockWhenEveryLoopAddsUpAndNotWhenOneCannot) {
   const Evaluation frustrated = evaluate_genes(s, g, Encoding::phase, genome(true));
   EXPECT_GT(frustrated.pretest_phase_error, 0.1);
 }
+
+namespace {
+// the star of GenomeSizesOfTheSeedsChainAndOfAnyTree: module 0 docked to 1, 2 and 3
+std::vector<Dock> star_docks() {
+  std::vector<Dock> star;
+  for (int b = 1; b < 4; ++b) star.push_back({{0, static_cast<Face>(b - 1)}, {b, Face::long_rear}, 0, {}});
+  return star;
+}
+
+// random genes for a layout, every tenth genome with junk (clamped or NaN) among them
+std::vector<double> random_genes(const Wiring& w, PhaseGenome layout, Rng& rng, int trial) {
+  std::vector<double> genes(genome_size(w, Encoding::phase, layout));
+  for (double& g : genes) {
+    const double u = rng.uniform();
+    g = trial % 10 == 0 ? (u < 0.2 ? -5.0 : u < 0.4 ? 7.0 : u < 0.5 ? std::nan("") : u) : u;
+  }
+  return genes;
+}
+
+struct Loops {
+  int count = 0;       // independent loops of the adaptive links: links - oscillators + connected parts
+  double worst = 0;    // largest distance of a loop's sum of targets from a whole number of cycles
+};
+
+// Potentials along a breadth-first tree of the adaptive links, theta_j = theta_i - phi_ij; every other link then
+// closes one fundamental loop, whose sum of targets is phi_ij - (theta_i - theta_j). Every loop of the graph is a
+// sum of fundamental ones, so when these sums are whole numbers of cycles, every loop's is.
+Loops loops_of(std::size_t oscillators, const Gait& g) {
+  std::vector<std::vector<std::pair<std::size_t, double>>> adj(oscillators);
+  for (std::size_t k = 0; k < g.phase_links.size(); ++k) {
+    const auto [i, j] = g.phase_links[k];
+    adj[i].emplace_back(j, g.phase_target[k]);
+    adj[j].emplace_back(i, -g.phase_target[k]);
+  }
+  std::vector<double> theta(oscillators, std::nan(""));
+  int parts = 0;
+  for (std::size_t r = 0; r < oscillators; ++r) {
+    if (!std::isnan(theta[r])) continue;
+    ++parts;
+    theta[r] = 0;
+    std::vector<std::size_t> queue{r};
+    for (std::size_t q = 0; q < queue.size(); ++q)
+      for (const auto& [v, phi] : adj[queue[q]])
+        if (std::isnan(theta[v])) {
+          theta[v] = theta[queue[q]] - phi;
+          queue.push_back(v);
+        }
+  }
+  Loops l;
+  l.count = static_cast<int>(g.phase_links.size()) - static_cast<int>(oscillators) + parts;
+  for (std::size_t k = 0; k < g.phase_links.size(); ++k) {
+    const auto [i, j] = g.phase_links[k];
+    const double sum = g.phase_target[k] - (theta[i] - theta[j]);
+    l.worst = std::max(l.worst, std::abs(sum - std::round(sum)));
+  }
+  return l;
+}
+}  // namespace
+
+TEST(Locomotion, PhaseGenomeLayoutsOfTheSeedsChainAndOfAnyTree) {
+  const Wiring chain8 = wire_group(8, chain_docks(8));
+  EXPECT_EQ(genome_size(chain8, Encoding::phase, PhaseGenome::seed), 68u);  // 9n - 4, the default
+  EXPECT_EQ(genome_size(chain8, Encoding::phase, PhaseGenome::per_oscillator), 48u);  // E, x~, theta each
+  EXPECT_EQ(genome_size(chain8, Encoding::phase, PhaseGenome::tree), 47u);  // 4n + 2n - 1 tree links
+  const Wiring star = wire_group(4, star_docks());
+  EXPECT_EQ(genome_size(star, Encoding::phase, PhaseGenome::per_oscillator), 24u);
+  EXPECT_EQ(genome_size(star, Encoding::phase, PhaseGenome::tree), 23u);
+  // the layout is the phase encoding's only
+  EXPECT_EQ(genome_size(chain8, Encoding::network, PhaseGenome::tree), 176u);
+  EXPECT_EQ(genome_size(chain8, Encoding::harmonic, PhaseGenome::per_oscillator), 48u);
+  for (PhaseGenome layout : {PhaseGenome::per_oscillator, PhaseGenome::tree}) {
+    const auto b = genome_blocks(chain8, Encoding::phase, layout);
+    ASSERT_EQ(b.size(), 9u);
+    EXPECT_EQ(b.back(), genome_size(chain8, Encoding::phase, layout));
+    for (int m = 0; m < 8; ++m) EXPECT_LT(b[m], b[m + 1]);
+  }
+  // the tree: each module's own pair, and the pitch oscillators across each dock
+  const auto tree = spanning_tree(star);
+  ASSERT_EQ(tree.size(), 7u);
+  for (const auto& [i, j] : tree) EXPECT_TRUE(i / 2 == j / 2 || (i % 2 == 1 && j % 2 == 1)) << i << "-" << j;
+  EXPECT_EQ(genome_blocks(star, Encoding::phase, PhaseGenome::tree)[1], 4u + 1 + 3);  // the hub leads 3 docks
+  EXPECT_EQ(parse_phase_genome("per_oscillator"), PhaseGenome::per_oscillator);
+  EXPECT_THROW(parse_phase_genome("ring"), std::invalid_argument);
+}
+
+// Issue 19: targets decoded from any per_oscillator or tree genome close around every loop of the oscillator
+// graph (a loop's targets sum to a whole number of cycles, 0 mod 2 pi), on a chain and on a branching tree. The
+// seed's genome, the default, does not (docs/locomotion.md, "Why ga-phase scores 0"): that is what this guards.
+TEST(Locomotion, ConsistentPhaseGenomesCloseAroundEveryLoop) {
+  Rng rng(19);
+  LocomotionParams p;
+  for (const auto& [n, docks] : {std::pair{4, chain_docks(4)}, std::pair{8, chain_docks(8)},
+                                 std::pair{4, star_docks()}}) {
+    const Wiring w = wire_group(n, docks);
+    const std::size_t osc = w.neighbours.size();
+    const int graph_loops = static_cast<int>(w.pairs.size() - osc + 1);
+    int seed_open = 0;
+    for (int trial = 0; trial < 50; ++trial) {
+      p.phase_genome = "per_oscillator";
+      const Gait all = decode(w, Encoding::phase, random_genes(w, PhaseGenome::per_oscillator, rng, trial), p, 1.4);
+      EXPECT_EQ(all.phase_links, w.pairs);  // every wired pair adapts, as in the seed's
+      const Loops a = loops_of(osc, all);
+      EXPECT_EQ(a.count, graph_loops);
+      EXPECT_LT(a.worst, 1e-12) << n << " modules, trial " << trial;
+      for (double phi : all.phase_target) {
+        EXPECT_GE(phi, -0.5);
+        EXPECT_LT(phi, 0.5);
+      }
+
+      p.phase_genome = "tree";
+      const Gait tree = decode(w, Encoding::phase, random_genes(w, PhaseGenome::tree, rng, trial), p, 1.4);
+      EXPECT_EQ(tree.phase_links, spanning_tree(w));
+      const Loops t = loops_of(osc, tree);
+      EXPECT_EQ(t.count, 0);  // 2n - 1 links joining all 2n oscillators: no loop for a target to break
+      EXPECT_EQ(t.worst, 0);
+
+      p.phase_genome = "seed";
+      const Gait seed = decode(w, Encoding::phase, random_genes(w, PhaseGenome::seed, rng, trial), p, 1.4);
+      seed_open += loops_of(osc, seed).worst > 0.01;
+    }
+    EXPECT_GE(seed_open, 45) << n << " modules: the seed's targets, drawn independently, should rarely close";
+  }
+}
+
+// the seed's 9n - 4 layout stays as it was: per module E and x~ of both oscillators, then one target per pair the
+// module leads, phi = gene - 1/2, on the links of Wiring::pairs
+TEST(Locomotion, TheSeedsPhaseLayoutIsUnchanged) {
+  const Wiring w = wire_group(4, chain_docks(4));
+  LocomotionParams p;  // phase_genome "seed" by default
+  Rng rng(7);
+  std::vector<double> genes(genome_size(w, Encoding::phase));
+  for (double& g : genes) g = rng.uniform();
+  const Gait g = decode(w, Encoding::phase, genes, p, 1.4);
+  EXPECT_EQ(g.phase_links, w.pairs);
+  std::vector<double> want;
+  std::size_t k = 0;
+  for (int m = 0; m < 4; ++m) {
+    k += 4;
+    for (const auto& [i, j] : w.pairs)
+      if (i / 2 == m) want.push_back(genes[k++] - 0.5);
+  }
+  EXPECT_EQ(k, genes.size());
+  EXPECT_EQ(g.phase_target, want);
+}
+
+// what the consistent layouts are for: the adaptive links lock in the pre-test where the seed's targets cannot
+TEST(Locomotion, ConsistentPhaseGenomesLockInThePretest) {
+  const int n = 4;
+  const WorldState g = chain_group(n);
+  const Wiring w = wire_group(n, g.docks);
+  Scenario s;  // the pre-test is what is looked at: as little physics after it as possible
+  s.locomotion.settle = 0;
+  s.locomotion.transition = 0;
+  s.locomotion.eval_time = 0.01;
+  Rng rng(4);
+  for (const PhaseGenome layout : {PhaseGenome::per_oscillator, PhaseGenome::tree}) {
+    s.locomotion.phase_genome = to_string(layout);
+    std::vector<double> genes(genome_size(w, Encoding::phase, layout));
+    for (double& x : genes) x = rng.uniform();  // the phases or targets
+    // sqrt(E) about 0.15 rad and x~ = 0 (as in PhaseTargetsLock... above), so that locking cannot saturate;
+    // per module E, x~ (, theta) of each oscillator first
+    const auto blocks = genome_blocks(w, Encoding::phase, layout);
+    const std::size_t per_osc = layout == PhaseGenome::per_oscillator ? 3 : 2;
+    for (int m = 0; m < n; ++m)
+      for (std::size_t o = 0; o < 2; ++o) {
+        genes[blocks[m] + o * per_osc] = 0.1;
+        genes[blocks[m] + o * per_osc + 1] = 0.5;
+      }
+    const Evaluation ev = evaluate_genes(s, g, Encoding::phase, genes);
+    ASSERT_GE(ev.pretest_phase_error, 0) << layout << ": " << ev.reason;
+    EXPECT_LT(ev.pretest_phase_error, 0.05) << layout;
+  }
+}

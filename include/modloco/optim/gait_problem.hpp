@@ -25,8 +25,9 @@ WorldState load_gait_group(const std::filesystem::path& file, const Scenario& s)
 /// differences, random search and annealing on harmonic oscillators)
 Encoding default_encoding(const std::string& algo);
 
-/// "gait/<encoding>/<modules>": the problem's name (checked on resume)
-std::string gait_problem_name(const WorldState& group, Encoding e);
+/// "gait/<encoding>/<modules>": the problem's name (checked on resume); "gait/phase-tree/4" and
+/// "gait/phase-per_oscillator/4" for the phase encoding's other layouts (locomotion.phase_genome)
+std::string gait_problem_name(const WorldState& group, Encoding e, PhaseGenome layout = PhaseGenome::seed);
 
 /// the problem: genes in [0, 1], one block per module, the nominal simulated cost of one evaluation
 Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e);
