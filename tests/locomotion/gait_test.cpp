@@ -48,6 +48,15 @@ std::vector<double> travelling_wave(int n, double a, double lag, double limit) {
     }
   return g;
 }
+
+// a scenario for looking at the network pre-test: as little physics after it as possible
+Scenario pretest_only() {
+  Scenario s;
+  s.locomotion.settle = 0;
+  s.locomotion.transition = 0;
+  s.locomotion.eval_time = 0.01;
+  return s;
+}
 }  // namespace
 
 TEST(Locomotion, GenomeSizesOfTheSeedsChainAndOfAnyTree) {
@@ -176,10 +185,7 @@ TEST(Locomotion, PhaseTargetsLockWhenEveryLoopAddsUpAndNotWhenOneCannot) {
   const int n = 4;
   const WorldState g = chain_group(n);
   const Wiring w = wire_group(n, g.docks);
-  Scenario s;  // the pre-test is what is looked at: as little physics after it as possible
-  s.locomotion.settle = 0;
-  s.locomotion.transition = 0;
-  s.locomotion.eval_time = 0.01;
+  Scenario s = pretest_only();
   // targets phi_ij = theta_i - theta_j for one phase theta per oscillator: every loop sums to zero
   auto genome = [&](bool frustrate) {
     std::vector<double> genes;
@@ -317,7 +323,7 @@ TEST(Locomotion, ConsistentPhaseGenomesCloseAroundEveryLoop) {
       EXPECT_EQ(tree.phase_links, spanning_tree(w));
       const Loops t = loops_of(osc, tree);
       EXPECT_EQ(t.count, 0);  // 2n - 1 links joining all 2n oscillators: no loop for a target to break
-      EXPECT_EQ(t.worst, 0);
+      EXPECT_LT(t.worst, 1e-12);  // the tree links themselves, to rounding
 
       p.phase_genome = "seed";
       const Gait seed = decode(w, Encoding::phase, random_genes(w, PhaseGenome::seed, rng, trial), p, 1.4);
@@ -353,10 +359,7 @@ TEST(Locomotion, ConsistentPhaseGenomesLockInThePretest) {
   const int n = 4;
   const WorldState g = chain_group(n);
   const Wiring w = wire_group(n, g.docks);
-  Scenario s;  // the pre-test is what is looked at: as little physics after it as possible
-  s.locomotion.settle = 0;
-  s.locomotion.transition = 0;
-  s.locomotion.eval_time = 0.01;
+  Scenario s = pretest_only();
   Rng rng(4);
   for (const PhaseGenome layout : {PhaseGenome::per_oscillator, PhaseGenome::tree}) {
     s.locomotion.phase_genome = to_string(layout);
@@ -372,7 +375,7 @@ TEST(Locomotion, ConsistentPhaseGenomesLockInThePretest) {
         genes[blocks[m] + o * per_osc + 1] = 0.5;
       }
     const Evaluation ev = evaluate_genes(s, g, Encoding::phase, genes);
-    ASSERT_GE(ev.pretest_phase_error, 0) << layout << ": " << ev.reason;
-    EXPECT_LT(ev.pretest_phase_error, 0.05) << layout;
+    ASSERT_GE(ev.pretest_phase_error, 0) << to_string(layout) << ": " << ev.reason;
+    EXPECT_LT(ev.pretest_phase_error, 0.05) << to_string(layout);
   }
 }
