@@ -7,22 +7,26 @@
 #
 # usage: bench/locomotion_race.sh run    [--modloco BIN] [--out DIR] [--budget 1h] [--seeds "1 2 3"]
 #                                        [--algos "sa ga ga-phase random cmaes"] [--procs 2] [--group FILE]
+#                                        [--set KEY=VALUE]... [--tag TAG]
 #        bench/locomotion_race.sh report [--modloco BIN] [--out DIR] [--thresholds "0.5 1"] [--horizon 20m]
 # `run` skips finished runs and resumes interrupted ones (stop it with SIGINT to the optimise processes and start it
 # again with the same arguments); CPU seconds (user + sys, all sessions) go to DIR/ALGO-sSEED.cpu; runs go two at a
 # time under `nice -n 10`, each with --jobs 1. `report` prints a Markdown table and writes DIR/report.md;
 # --horizon reads every log only up to that simulated time (best and times to a distance), so that runs made
 # with different budgets are compared over the same time; the re-score is still of each run's final best.json.
+# --set passes a scenario key to every optimise run (repeatable); --tag names the runs ALGO+TAG-sSEED, so that
+# runs of the same algorithm with other keys can share DIR and its report (bench/phase_genome_race.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 mode=${1:-}; shift || true
 modloco=$here/build/modloco out=runs/locomotion_race budget=1h seeds="1 2 3"
 algos="sa ga ga-phase random cmaes" procs=2 group=$here/data/groups/chain4.json thresholds="0.5 1" horizon=""
+sets="" tag=""
 while [ $# -gt 0 ]; do
   case $1 in
     --modloco) modloco=$2 ;; --out) out=$2 ;; --budget) budget=$2 ;; --seeds) seeds=$2 ;;
     --algos) algos=$2 ;; --procs) procs=$2 ;; --group) group=$2 ;; --thresholds) thresholds=$2 ;;
-    --horizon) horizon=$2 ;;
+    --horizon) horizon=$2 ;; --set) sets="$sets --set $2" ;; --tag) tag=+$2 ;;
     *) echo "locomotion_race.sh: unknown argument '$1' (see the usage line at the top)" >&2; exit 2 ;;
   esac
   shift 2
@@ -30,12 +34,12 @@ done
 [ -x "$modloco" ] || { echo "locomotion_race.sh: no modloco at '$modloco' (--modloco BIN)" >&2; exit 2; }
 
 one_run() {  # algo seed
-  local dir=$out/$1-s$2
+  local dir=$out/$1$tag-s$2
   if [ -f "$dir/best.json" ] && grep -q '"status": "complete"' "$dir/best.json"; then return 0; fi
   local resume=""
   [ -f "$dir/checkpoint" ] && resume=--resume
   /usr/bin/time -a -f "%U %S" -o "$dir.cpu" nice -n 10 "$modloco" optimise --group "$group" --algo "$1" \
-    --budget "$budget" --seed "$2" --jobs 1 --out "$dir" $resume > "$dir.out" 2>&1 ||
+    --budget "$budget" --seed "$2" --jobs 1 --out "$dir" $resume $sets > "$dir.out" 2>&1 ||
     echo "locomotion_race.sh: $1 seed $2 failed, see $dir.out" >&2
   tail -2 "$dir.out" | head -1
 }
@@ -43,7 +47,7 @@ one_run() {  # algo seed
 case $mode in
   run)
     mkdir -p "$out"
-    export -f one_run; export out modloco group budget
+    export -f one_run; export out modloco group budget sets tag
     # seed-major, so that an early stop still has every algorithm on the first seeds
     for s in $seeds; do for a in $algos; do echo "$a $s"; done; done |
       xargs -P "$procs" -L 1 bash -c 'one_run "$0" "$1"'

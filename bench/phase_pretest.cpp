@@ -15,6 +15,8 @@
 // A / sqrt(E) and phase error (cycles) it measured. Only the pre-test and 10 ms of physics are run.
 // "passed" means passed the pre-test; with --full, every genome that passed is then evaluated in full (about 3 CPU
 // seconds each) and the outcomes and the best fitness are reported too.
+// With --set locomotion.phase_genome=per_oscillator or tree (issue 19), whose targets close around every loop by
+// construction, there is one variant only: the genome as drawn in that layout.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -83,16 +85,20 @@ int main(int argc, char** argv) {
   s.locomotion.eval_time = 0.01;
   const WorldState group = optim::load_gait_group(group_file, s);
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
-  const std::vector<std::size_t> blocks = genome_blocks(w, Encoding::phase);
-  std::printf("%s: %d modules, %zu oscillators, %zu adaptive links (%zu independent loops), %zu genes; "
-              "%d genomes, seed %lu, link type %s, amplitude_control %g\n",
-              group_file.c_str(), w.modules, w.neighbours.size(), w.pairs.size(),
-              w.pairs.size() - w.neighbours.size() + 1, genome_size(w, Encoding::phase), genomes, seed,
-              s.cpg.link_type.c_str(), s.cpg.amplitude_control);
+  const PhaseGenome layout = parse_phase_genome(s.locomotion.phase_genome);
+  const std::vector<std::size_t> blocks = genome_blocks(w, Encoding::phase, layout);
+  const std::size_t links = layout == PhaseGenome::tree ? spanning_tree(w).size() : w.pairs.size();
+  std::printf("%s: %d modules, %zu oscillators, %zu adaptive links (%zu independent loops), %zu genes (%s); "
+              "%d genomes, seed %lu, link type %s, rule %s, amplitude_control %g\n",
+              group_file.c_str(), w.modules, w.neighbours.size(), links, links - w.neighbours.size() + 1,
+              blocks.back(), to_string(layout), genomes, seed, s.cpg.link_type.c_str(), s.cpg.adapt_rule.c_str(),
+              s.cpg.amplitude_control);
 
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uniform(0, 1);
-  const char* variants[] = {"drawn", "consistent", "in-phase"};
+  const std::vector<const char*> variants =
+      layout == PhaseGenome::seed ? std::vector<const char*>{"drawn", "consistent", "in-phase"}
+                                  : std::vector<const char*>{"drawn"};
   struct Tally {
     std::map<std::string, int> reasons;
     std::vector<double> growth, error;
@@ -101,14 +107,15 @@ int main(int argc, char** argv) {
   };
   std::map<std::string, Tally> tally;
   for (int g = 0; g < genomes; ++g) {
-    std::vector<double> genes(genome_size(w, Encoding::phase));
+    std::vector<double> genes(blocks.back());
     for (double& x : genes) x = uniform(rng);
     std::vector<double> theta(w.neighbours.size());
     for (double& t : theta) t = uniform(rng);
     for (const char* variant : variants) {
       std::vector<double> v = genes;
       // a module's block: E and x~ of its two oscillators, then the targets of the pairs it leads, in pair order
-      for (int m = 0; m < w.modules; ++m) {
+      // (the other layouts have nothing to make consistent)
+      for (int m = 0; m < w.modules && layout == PhaseGenome::seed; ++m) {
         std::size_t pos = blocks[m] + 4;
         for (const auto& [i, j] : w.pairs) {
           if (i / 2 != m) continue;
