@@ -20,7 +20,7 @@ void on_learn_stop(int) { g_stop = 1; }  // stop at the next window boundary, wi
 
 struct LearnOptions {
   ScenarioFlags flags;
-  std::string group, method = "spsa", time = "30m", out;
+  std::string group, method = "spsa", time = "30m", out, perturb, perturb_at;
   LearnSettings settings;
   bool resume = false;
 };
@@ -38,6 +38,22 @@ int run_learn(LearnOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError("--time", 0, o.time, e.what());
   }
+  if (o.perturb.empty() && !o.perturb_at.empty())
+    throw ConfigError("--perturb-at", 0, o.perturb_at, "needs --perturb (what to change)");
+  if (!o.perturb.empty()) {
+    try {
+      o.settings.perturb = parse_perturbation(o.perturb);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError("--perturb", 0, o.perturb, e.what());
+    }
+  }
+  if (!o.perturb_at.empty()) {
+    try {
+      o.settings.perturb_at = optim::parse_budget(o.perturb_at);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError("--perturb-at", 0, o.perturb_at, e.what());
+    }
+  }
   if (const std::string why = o.settings.problem(); !why.empty()) {
     std::string flag = "--" + why.substr(0, why.find(':'));
     std::replace(flag.begin(), flag.end(), '_', '-');
@@ -45,6 +61,14 @@ int run_learn(LearnOptions& o) {
   }
   const std::string group_file = find_input(o.group, "--group", "groups", ".json");  // a shipped group by name too
   const WorldState group = optim::load_gait_group(group_file, s);
+  const Perturbation& p = o.settings.perturb;
+  if ((p.kind == Perturbation::Kind::freeze || p.kind == Perturbation::Kind::heavy) &&
+      p.module >= static_cast<int>(group.modules.size()))
+    throw ConfigError("--perturb", 0, o.perturb,
+                      "module " + std::to_string(p.module) + " is not in the group (modules 0.." +
+                          std::to_string(group.modules.size() - 1) + ")");
+  if (p.kind == Perturbation::Kind::rough && s.world.model != "reference")
+    throw ConfigError("--perturb", 0, o.perturb, "rough ground needs world.model = \"reference\"");
   std::signal(SIGINT, on_learn_stop);
   std::signal(SIGTERM, on_learn_stop);
   Progress progress("learn");
@@ -89,6 +113,13 @@ void add_learn_command(CLI::App& app, Action& action) {
   cmd->add_option("--window-step-checks", ls.window_step_checks,
                   "finer-step re-runs of every window (h/2, h/4, ...); a new best gets locomotion.step_checks")
       ->capture_default_str();
+  cmd->add_option("--perturb", o->perturb,
+                  "change the world once --perturb-at is reached: freeze:M, slope[:DEG], rough[:H], heavy:M[:F] "
+                  "(docs/learning.md)")
+      ->type_name("KIND[:ARGS]");
+  cmd->add_option("--perturb-at", o->perturb_at,
+                  "simulated learning time after which the world is changed: 600s, 15m (default: at once)")
+      ->type_name("DURATION");
   cmd->add_option("--out", o->out, "output folder")->required();
   cmd->add_flag("--resume", o->resume, "continue from the folder's checkpoint");
   cmd->callback([&action, o] { action = [o] { return run_learn(*o); }; });

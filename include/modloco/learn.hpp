@@ -4,6 +4,7 @@
 /// parameter set is blended in from the running one over locomotion.transition (the seed's §4.2 step 2), then
 /// measured over a window; the reward is the honest horizontal distance of the centre of mass over that window,
 /// scaled to metres per 20 s. A window in which an honesty check fires earns 0. docs/learning.md.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -28,6 +29,35 @@ const char* to_string(LearnMethod m);
 /// "spsa" or "random"; throws std::invalid_argument otherwise
 LearnMethod parse_learn_method(const std::string& s);
 
+/// a change of the world while learning goes on (docs/learning.md, "Perturbations")
+struct Perturbation {
+  enum class Kind {
+    none,
+    freeze,  ///< module `module`'s joints hold the angles they had when it failed (a failed motor)
+    slope,   ///< gravity tilted by `value` degrees about the world y axis: the ground falls along +x
+    rough,   ///< a fixed field of small boxes of heights up to `value` (m) around the group (rough_field)
+    heavy,   ///< module `module` gets `value` times its mass and inertia
+  };
+  Kind kind = Kind::none;
+  int module = 0;    ///< freeze, heavy: the module it hits
+  double value = 0;  ///< slope: tilt (deg); rough: the tallest box (m); heavy: mass factor (1)
+  std::uint64_t seed = 0;  ///< rough: the field's stream
+  // what the change found when it struck, so that a resumed group continues it exactly
+  std::array<double, 2> frozen{0, 0};  ///< freeze: the joint targets held from then on (rad)
+  Vec3 clear_centre{0, 0, 0};          ///< rough: no box within clear_radius of this point (the group then) (m)
+  double clear_radius = 0;             ///< (m)
+};
+/// "freeze:M", "slope[:DEG]" (5 deg), "rough[:H]" (0.003 m), "heavy:M[:F]" (1.2); throws std::invalid_argument
+/// naming what is wrong
+Perturbation parse_perturbation(const std::string& text);
+/// the text parse_perturbation reads back (the values as given, not what the change found)
+std::string to_string(const Perturbation& p);
+/// the boxes of the rough field within `radius` (m) of `centre` (centre and sizes, m): one in each 4 cm cell of an
+/// endless grid, 2 cm square, its height uniform in [value/4, value] and its place jittered by up to 1 cm, all from
+/// (seed, cell), so that the boxes of a cell are the same whichever windows build them; none within
+/// p.clear_radius of p.clear_centre
+std::vector<std::pair<Vec3, Vec3>> rough_field(const Perturbation& p, const Vec3& centre, double radius);
+
 /// everything of a learning run that is not in the Scenario
 struct LearnSettings {
   LearnMethod method = LearnMethod::spsa;
@@ -41,6 +71,8 @@ struct LearnSettings {
   /// finer-step re-runs of every window (h/2, ...); a window that would be the new best gets
   /// locomotion.step_checks of them, as off-line evaluation does
   int window_step_checks = 1;
+  Perturbation perturb;          ///< the change of the world made once `perturb_at` is reached (none: never)
+  double perturb_at = 0;         ///< simulated learning time after which the world is changed (s)
   /// a short check of the values (positive times, steps in (0, 1)); empty when fine, else "field: problem"
   std::string problem() const;
 };
@@ -65,6 +97,9 @@ class MovingGroup {
     std::optional<std::vector<double>> running;  ///< the genes driving the joints; none: holding still
     double settled_height = 0;                   ///< the centre of mass's height after settling (m)
     double airborne = 0;                         ///< how long no box has touched the ground until now (s)
+    /// closed loop (cpg.feedback_*): each oscillator's phase moved by the feedback so far (rad); empty in open loop
+    std::vector<double> phase_offsets;
+    Perturbation perturbation;  ///< the change of the world in force (Kind::none: none)
   };
 
   /// the stood group (group.hpp stand_group) settles for locomotion.settle holding its joints
@@ -83,6 +118,9 @@ class MovingGroup {
   /// finer distance off by more than locomotion.half_step_tolerance earns 0.
   WindowResult run_window(const std::vector<double>& genes, double window, double reward_time, int step_checks,
                           double best = std::numeric_limits<double>::infinity());
+  /// change the world from now on (the next window's start): see Perturbation. Throws std::invalid_argument for a
+  /// module outside the group, a second perturbation, or rough ground on the fast model.
+  void perturb(Perturbation p);
   /// the state now; canonicalises the world (as every window's start does)
   Snapshot snapshot();
   std::size_t genes() const;  ///< harmonic genes of the group

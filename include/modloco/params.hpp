@@ -155,6 +155,11 @@ struct CpgParams {
   bool tied_backward_error = false; ///< type c: also descend E_j through the tie (false: E_i only, the seed's)
   double amplitude_gain = 0;        ///< lambda of the amplitude term of the error (1); 0 = the seed's error
   double amplitude_control = 0;     ///< rate of the amplitude regulation (1/s); 0 = the seed's oscillator
+  /// closed loop (docs/locomotion.md, "Sensory feedback"): gain sigma of the Tegotae phase feedback
+  /// dpsi/dt = 2 pi nu - sigma N cos(psi) of every yaw oscillator (axis 0), N the module's short-part ground contact
+  /// (rad/s); 0 = open loop, the seed's oscillator
+  double feedback_yaw = 0;
+  double feedback_pitch = 0;        ///< the same gain for every pitch oscillator (axis 1) (rad/s); 0 = open loop
 };
 
 /// the quadruped gait-transition experiment (seed §3.5); phases are phi_ij in cycles

@@ -106,6 +106,18 @@ class World {
   /// fix a module's long part to the world (a test bench); cannot be saved in a world file
   void pin(int m);
 
+  /// Changes of the world for perturbation experiments (docs/learning.md, "Perturbations"). None of them is
+  /// saved in a world file: whoever loads one applies them again.
+  /// gravity from now on (m/s^2, world frame), instead of (0, 0, -world.gravity): a tilt makes the flat ground a slope
+  void set_gravity(const Vec3& g);
+  /// module m's bodies get `factor` times their mass and inertia (1); throws std::invalid_argument unless
+  /// 0 < factor < 100
+  void scale_module_mass(int m, double factor);
+  /// a box fixed to the world, centred at `centre` with side lengths `size` (m), colliding as the ground does
+  /// (its contacts are ground contacts for the sensors and the honesty checks); reference model only
+  /// (std::invalid_argument otherwise)
+  void add_ground_box(const Vec3& centre, const Vec3& size);
+
   /// one physics step: controllers, collisions and docking, integration, explosion check. Does nothing once
   /// the world has exploded.
   void step();

@@ -89,6 +89,12 @@ class Engine {
   virtual bool face_used(int m, Face f) const = 0;
   /// fix a module's long part to the world
   virtual void pin(int m) = 0;
+  /// gravity (m/s^2, world frame) from now on, instead of (0, 0, -world.gravity)
+  virtual void set_gravity(const Vec3& g) = 0;
+  /// multiply the mass and inertia of every body of module m by `factor`
+  virtual void scale_mass(int m, double factor) = 0;
+  /// a box fixed to the world, centred at `centre` with side lengths `size` (m), that counts as ground
+  virtual void add_ground_box(const Vec3& centre, const Vec3& size) = 0;
 
   /// the first body that moves too fast or is not finite, as (module, why); nullopt when all are sound
   virtual std::optional<std::pair<int, std::string>> unsound_body() const = 0;

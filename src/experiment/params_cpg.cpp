@@ -28,6 +28,10 @@ void register_cpg_params(ParamRegistry& r) {
         "weight of the amplitude term in the error (0: the seed's)");
   r.add("cpg.amplitude_control", &S::cpg, &C::amplitude_control, 0, 1000, "1/s",
         "rate of the amplitude regulation through E (0: the seed's oscillator)");
+  r.add("cpg.feedback_yaw", &S::cpg, &C::feedback_yaw, -100, 100, "rad/s",
+        "Tegotae contact feedback gain of the yaw oscillators (0: open loop)");
+  r.add("cpg.feedback_pitch", &S::cpg, &C::feedback_pitch, -100, 100, "rad/s",
+        "Tegotae contact feedback gain of the pitch oscillators (0: open loop)");
 
   r.add("gaits.frequency", &S::gaits, &G::frequency, 1e-3, 100, "Hz", "oscillator frequency");
   r.add("gaits.amplitude_deg", &S::gaits, &G::amplitude_deg, 1e-3, 90, "deg", "limit-cycle amplitude");

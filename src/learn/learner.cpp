@@ -58,10 +58,29 @@ void rng_from(Rng& r, const json& a) {
 }
 
 json settings_json(const LearnSettings& ls) {
-  return {{"method", to_string(ls.method)}, {"seed", ls.seed},       {"window", ls.window},
-          {"window_step_checks", ls.window_step_checks},
-          {"reward_time", ls.reward_time},  {"sigma", ls.sigma},     {"gain", ls.gain},
-          {"perturbation", ls.perturbation}, {"max_step", ls.max_step}};
+  json j = {{"method", to_string(ls.method)}, {"seed", ls.seed},       {"window", ls.window},
+            {"window_step_checks", ls.window_step_checks},
+            {"reward_time", ls.reward_time},  {"sigma", ls.sigma},     {"gain", ls.gain},
+            {"perturbation", ls.perturbation}, {"max_step", ls.max_step}};
+  if (ls.perturb.kind != Perturbation::Kind::none) {  // absent otherwise: the files of a run without one unchanged
+    j["perturb"] = to_string(ls.perturb);
+    j["perturb_at"] = ls.perturb_at;
+  }
+  return j;
+}
+
+json perturbation_json(const Perturbation& p) {
+  return {{"kind", to_string(p)},    {"seed", p.seed},
+          {"frozen", p.frozen},      {"clear_centre", p.clear_centre},
+          {"clear_radius", p.clear_radius}};
+}
+Perturbation perturbation_from(const json& j) {
+  Perturbation p = parse_perturbation(j.at("kind").get<std::string>());
+  p.seed = j.at("seed").get<std::uint64_t>();
+  p.frozen = j.at("frozen").get<std::array<double, 2>>();
+  p.clear_centre = j.at("clear_centre").get<Vec3>();
+  p.clear_radius = j.at("clear_radius").get<double>();
+  return p;
 }
 
 // what the learners know between windows; all of it goes into the checkpoint
@@ -82,6 +101,7 @@ struct LearnerState {
   std::vector<double> best_genes;
   double best_time = 0;
   std::uint64_t log_rows = 0;
+  bool perturbed = false;     // the world was changed (LearnSettings::perturb)
 
   json to_json() const {
     json m = json::array();
@@ -92,6 +112,12 @@ struct LearnerState {
             {"windows", windows},     {"spent", spent},                 {"check_seconds", check_seconds},
             {"best", best},           {"best_genes", best_genes},       {"best_time", best_time},
             {"log_rows", log_rows}};
+  }
+  // only with a perturbation, so that a run without one writes the checkpoint it always wrote
+  json to_json(bool with_perturbation) const {
+    json j = to_json();
+    if (with_perturbation) j["perturbed"] = perturbed;
+    return j;
   }
   void from_json(const json& j) {
     theta = j.at("theta").get<std::vector<double>>();
@@ -114,6 +140,7 @@ struct LearnerState {
     best_genes = j.at("best_genes").get<std::vector<double>>();
     best_time = j.at("best_time").get<double>();
     log_rows = j.at("log_rows").get<std::uint64_t>();
+    perturbed = j.value("perturbed", false);
   }
 };
 
@@ -268,10 +295,22 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     } catch (const std::exception& e) {
       throw OutputDirError(checkpoint.string() + ": " + e.what());
     }
-    for (const auto& [key, value] : identity.items())
-      if (cp.value(key, json()) != value)
+    // A perturbation that has not struck yet may be chosen afresh on resume: the run up to it is the same, so one
+    // learning run can be copied and branched into several perturbations (bench/perturb_race.py).
+    auto without_perturbation = [](json j) {
+      if (j.is_object() && j.contains("settings") && j["settings"].is_object()) {
+        j["settings"].erase("perturb");
+        j["settings"].erase("perturb_at");
+      }
+      return j;
+    };
+    const bool struck = cp.contains("learner") && cp["learner"].is_object() && cp["learner"].value("perturbed", false);
+    const json theirs = struck ? cp : without_perturbation(cp), ours = struck ? identity : without_perturbation(identity);
+    for (const auto& [key, value] : ours.items())
+      if (theirs.value(key, json()) != value)
         throw OutputDirError(checkpoint.string() + ": made with other " + key +
-                             " than this run's (resume with the same group, scenario and options)");
+                             " than this run's (resume with the same group, scenario and options" +
+                             (struck ? ", the perturbation included: it has struck" : "") + ")");
     try {
       st.from_json(cp.at("learner"));
       MovingGroup::Snapshot snap;
@@ -279,6 +318,8 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       if (!cp.at("running").is_null()) snap.running = cp.at("running").get<std::vector<double>>();
       snap.settled_height = cp.at("settled_height").get<double>();
       snap.airborne = cp.at("airborne").get<double>();
+      if (cp.contains("phase_offsets")) snap.phase_offsets = cp.at("phase_offsets").get<std::vector<double>>();
+      if (cp.contains("perturbation")) snap.perturbation = perturbation_from(cp.at("perturbation"));
       moving = std::make_unique<MovingGroup>(s, group, snap);
     } catch (const std::exception& e) {
       throw OutputDirError(checkpoint.string() + ": damaged: " + e.what());
@@ -309,7 +350,14 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
   LearnResult result;
   result.resumed = resume;
   bool stopped = false;
+  const bool perturbing = ls.perturb.kind != Perturbation::Kind::none;
   while (st.spent < budget && !stopped) {
+    if (perturbing && !st.perturbed && st.spent >= ls.perturb_at) {
+      Perturbation p = ls.perturb;
+      p.seed = derive_seed(ls.seed, 0, "learn-perturb");
+      moving->perturb(p);
+      st.perturbed = true;
+    }
     const std::string probe = learner.propose(st);
     const WindowResult r =
         moving->run_window(st.candidate, ls.window, ls.reward_time, ls.window_step_checks, st.best);
@@ -338,16 +386,18 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
                                                      ? "SPSA's estimate theta at the end (never measured as such)"
                                                      : "the random search's current best at the end"));
     const MovingGroup::Snapshot snap = moving->snapshot();
-    const json cp = {{"format", kCheckpointFormat},
+    json cp = {{"format", kCheckpointFormat},
                      {"version", kCheckpointVersion},
                      {"settings", identity["settings"]},
                      {"config_hash", hash},
                      {"group_hash", identity["group_hash"]},
-                     {"learner", st.to_json()},
+                     {"learner", st.to_json(perturbing)},
                      {"world", world_to_text(snap.world, hash)},
                      {"running", snap.running ? json(*snap.running) : json(nullptr)},
                      {"settled_height", snap.settled_height},
                      {"airborne", snap.airborne}};
+    if (!snap.phase_offsets.empty()) cp["phase_offsets"] = snap.phase_offsets;  // closed loop only
+    if (snap.perturbation.kind != Perturbation::Kind::none) cp["perturbation"] = perturbation_json(snap.perturbation);
     write_file_atomic(checkpoint, cp.dump() + "\n");
     if (keep_going) {
       LearnStep step{st.windows - 1, st.spent, st.best, &r};

@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "locomotion/feedback.hpp"
 #include "locomotion/honesty.hpp"
 #include "modloco/learn.hpp"
+#include "modloco/rng.hpp"
 #include "modloco/world_file.hpp"
 
 namespace modloco {
@@ -25,6 +27,114 @@ LearnMethod parse_learn_method(const std::string& s) {
   throw std::invalid_argument("unknown learning method '" + s + "' (spsa or random)");
 }
 
+namespace {
+constexpr double kRoughCell = 0.04, kRoughSide = 0.02, kRoughJitter = 0.01;  // the rough field's grid (m)
+// the boxes of the rough field a window builds: within this distance of the group's centre of mass at the
+// window's start (m): 0.15 m of chain4's half length and 12 s at 0.05 m/s (1 m / 20 s)
+constexpr double kRoughReach = 0.75;
+
+int parse_module(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  int m = -1;
+  try {
+    m = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || m < 0) throw std::invalid_argument(what + ": '" + text + "' is not a module number");
+  return m;
+}
+double parse_value(const std::string& text, const std::string& what, double lo, double hi) {
+  std::size_t used = 0;
+  double v = std::nan("");
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(v > lo && v < hi))
+    throw std::invalid_argument(what + ": '" + text + "' is not a number in (" + std::to_string(lo) + ", " +
+                                std::to_string(hi) + ")");
+  return v;
+}
+}  // namespace
+
+Perturbation parse_perturbation(const std::string& text) {
+  std::vector<std::string> f;
+  for (std::size_t start = 0;;) {
+    const std::size_t colon = text.find(':', start);
+    f.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  Perturbation p;
+  const std::string& kind = f[0];
+  auto arity = [&](std::size_t lo, std::size_t hi) {
+    if (f.size() - 1 < lo || f.size() - 1 > hi)
+      throw std::invalid_argument("'" + text + "': " + kind + " takes " + std::to_string(lo) +
+                                  (hi > lo ? " or " + std::to_string(hi) : "") + " values after the kind");
+  };
+  if (kind == "freeze") {
+    arity(1, 1);
+    p.kind = Perturbation::Kind::freeze;
+    p.module = parse_module(f[1], "freeze");
+  } else if (kind == "slope") {
+    arity(0, 1);
+    p.kind = Perturbation::Kind::slope;
+    p.value = f.size() > 1 ? parse_value(f[1], "slope (deg)", -45, 45) : 5;
+  } else if (kind == "rough") {
+    arity(0, 1);
+    p.kind = Perturbation::Kind::rough;
+    p.value = f.size() > 1 ? parse_value(f[1], "rough (the tallest box, m)", 0, 0.02) : 0.003;
+  } else if (kind == "heavy") {
+    arity(1, 2);
+    p.kind = Perturbation::Kind::heavy;
+    p.module = parse_module(f[1], "heavy");
+    p.value = f.size() > 2 ? parse_value(f[2], "heavy (mass factor)", 0, 100) : 1.2;
+  } else {
+    throw std::invalid_argument("'" + text + "': unknown perturbation (freeze:M, slope[:DEG], rough[:H], heavy:M[:F])");
+  }
+  return p;
+}
+
+std::string to_string(const Perturbation& p) {
+  auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  switch (p.kind) {
+    case Perturbation::Kind::none: return "none";
+    case Perturbation::Kind::freeze: return "freeze:" + std::to_string(p.module);
+    case Perturbation::Kind::slope: return "slope:" + num(p.value);
+    case Perturbation::Kind::rough: return "rough:" + num(p.value);
+    case Perturbation::Kind::heavy: return "heavy:" + std::to_string(p.module) + ":" + num(p.value);
+  }
+  return "?";
+}
+
+std::vector<std::pair<Vec3, Vec3>> rough_field(const Perturbation& p, const Vec3& centre, double radius) {
+  std::vector<std::pair<Vec3, Vec3>> boxes;
+  const auto lo_i = static_cast<std::int64_t>(std::floor((centre[0] - radius) / kRoughCell));
+  const auto hi_i = static_cast<std::int64_t>(std::floor((centre[0] + radius) / kRoughCell));
+  const auto lo_j = static_cast<std::int64_t>(std::floor((centre[1] - radius) / kRoughCell));
+  const auto hi_j = static_cast<std::int64_t>(std::floor((centre[1] + radius) / kRoughCell));
+  for (std::int64_t i = lo_i; i <= hi_i; ++i)
+    for (std::int64_t j = lo_j; j <= hi_j; ++j) {
+      // the cell's own stream: (i, j) as two 32-bit halves of the index
+      const std::uint64_t cell = (static_cast<std::uint64_t>(i + (std::int64_t{1} << 31)) << 32) |
+                                 static_cast<std::uint64_t>(j + (std::int64_t{1} << 31));
+      Rng r(derive_seed(p.seed, cell, "learn-rough"));
+      const double h = p.value * (0.25 + 0.75 * r.uniform());
+      const double x = (static_cast<double>(i) + 0.5) * kRoughCell + kRoughJitter * (2 * r.uniform() - 1);
+      const double y = (static_cast<double>(j) + 0.5) * kRoughCell + kRoughJitter * (2 * r.uniform() - 1);
+      if (std::hypot(x - centre[0], y - centre[1]) > radius) continue;
+      if (std::hypot(x - p.clear_centre[0], y - p.clear_centre[1]) < p.clear_radius) continue;
+      boxes.push_back({{x, y, h / 2}, {kRoughSide, kRoughSide, h}});
+    }
+  return boxes;
+}
+
 std::string LearnSettings::problem() const {
   auto bad = [](double v) { return !std::isfinite(v); };
   if (bad(window) || window <= 0) return "window: must be a positive time (s)";
@@ -34,6 +144,7 @@ std::string LearnSettings::problem() const {
   if (bad(perturbation) || perturbation <= 0 || perturbation >= 0.5) return "perturbation: must be in (0, 0.5)";
   if (bad(max_step) || max_step <= 0 || max_step >= 1) return "max_step: must be in (0, 1)";
   if (window_step_checks < 0 || window_step_checks > 6) return "window_step_checks: must be in 0..6";
+  if (bad(perturb_at) || perturb_at < 0) return "perturb_at: must be a time >= 0 (s)";
   return {};
 }
 
@@ -47,20 +158,48 @@ struct MovingGroup::Impl {
   double z_rest = 0;    // settled height of the centre of mass, the rise is measured from it (m)
   std::optional<WorldState> loaded;  // the snapshot this group was made from, until its first window
   double airborne = 0;  // carried across windows, so a flight over a window boundary is not cut in two (s)
+  detail::PhaseFeedback feedback;
+  // closed loop: each oscillator's phase moved by the feedback so far (rad), carried across windows and kept
+  // through a blend (it belongs to the oscillator, not to a parameter set); empty in open loop
+  std::vector<double> offset;
+  Perturbation perturbation;
+
+  // the perturbation's change of a World just built (none is saved in its world file)
+  void apply(World& w) const {
+    switch (perturbation.kind) {
+      case Perturbation::Kind::slope: {
+        const double a = perturbation.value * kPi / 180, g0 = s.world.gravity;
+        w.set_gravity({g0 * std::sin(a), 0, -g0 * std::cos(a)});
+        break;
+      }
+      case Perturbation::Kind::heavy: w.scale_module_mass(perturbation.module, perturbation.value); break;
+      case Perturbation::Kind::rough:
+        for (const auto& [c, size] : rough_field(perturbation, w.centre_of_mass(), kRoughReach))
+          w.add_ground_box(c, size);
+        break;
+      default: break;
+    }
+  }
 
   Impl(const Scenario& base, const WorldState& group)
-      : s(detail::moving_scenario(base)), wiring(wire_group(static_cast<int>(group.modules.size()), group.docks)) {
+      : s(detail::moving_scenario(base)),
+        wiring(wire_group(static_cast<int>(group.modules.size()), group.docks)),
+        feedback(s.cpg) {
     for (const ModuleState& m : group.modules)
       for (int a = 0; a < 2; ++a) hold.push_back(m.target[a]);
+    if (feedback.on()) offset.assign(hold.size(), 0.0);
   }
 
   Gait decode_genes(const std::vector<double>& genes) const {
     return decode(wiring, Encoding::harmonic, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin);
   }
   // the target of oscillator k at time t (s) under gait g, or holding without one
-  double target(const std::optional<Gait>& g, std::size_t k, double t) const {
+  double target(const std::optional<Gait>& g, std::size_t k, double t, const std::vector<double>& off) const {
     if (!g) return hold[k];
+    if (perturbation.kind == Perturbation::Kind::freeze && static_cast<int>(k / 2) == perturbation.module)
+      return perturbation.frozen[k % 2];
     const OscGene& o = g->osc[k];
+    if (!off.empty()) return o.amplitude * std::sin(2 * kPi * g->frequency * t + o.phase + off[k]) + o.x_ref;
     return o.amplitude * std::sin(2 * kPi * g->frequency * t + o.phase) + o.x_ref;
   }
 };
@@ -74,12 +213,21 @@ MovingGroup::MovingGroup(const Scenario& s, const WorldState& group) : impl_(std
 
 MovingGroup::MovingGroup(const Scenario& s, const WorldState& group, const Snapshot& from)
     : impl_(std::make_unique<Impl>(s, group)) {
+  impl_->perturbation = from.perturbation;
   impl_->world = std::make_unique<World>(impl_->s, from.world);
+  impl_->apply(*impl_->world);
   impl_->loaded = from.world;
   if (from.running) impl_->running_gait = impl_->decode_genes(*from.running);
   impl_->running = from.running;
   impl_->z_rest = from.settled_height;
   impl_->airborne = from.airborne;
+  if (impl_->feedback.on()) {
+    if (from.phase_offsets.size() != impl_->hold.size())
+      throw std::invalid_argument("the snapshot has " + std::to_string(from.phase_offsets.size()) +
+                                  " phase offsets, the closed loop of this group needs " +
+                                  std::to_string(impl_->hold.size()));
+    impl_->offset = from.phase_offsets;
+  }
 }
 
 MovingGroup::~MovingGroup() = default;
@@ -87,14 +235,16 @@ MovingGroup::~MovingGroup() = default;
 namespace {
 // blend from `from` to `to` over `blend_steps`, then `window_steps` more; the honesty measures into ev. Returns the
 // horizontal distance from the blend's end to the last step. Oscillator time runs on from t0 (s), so that a re-run
-// at a finer step drives the joints along the same curves.
-template <class Target>
+// at a finer step drives the joints along the same curves. `feed(t)` moves the closed loop's phases at the start
+// of each step (t: the time then, s).
+template <class Target, class Feed>
 double simulate(World& w, double t0, std::uint64_t blend_steps, std::uint64_t window_steps, const Target& target,
-                detail::HonestyMeter& meter, Evaluation& ev) {
+                const Feed& feed, detail::HonestyMeter& meter, Evaluation& ev) {
   const double dt = w.scenario().world.step;
   Vec3 p0 = w.centre_of_mass();
   for (std::uint64_t i = 0; i < blend_steps + window_steps && !w.exploded(); ++i) {
     const double blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
+    feed(t0 + static_cast<double>(i) * dt);
     const double t = t0 + static_cast<double>(i + 1) * dt;  // the time at the end of the coming step
     for (int m = 0; m < w.module_count(); ++m)
       for (int a = 0; a < 2; ++a) w.set_joint_target(m, a, target(static_cast<std::size_t>(2 * m + a), t, blend));
@@ -125,21 +275,39 @@ WindowResult MovingGroup::run_window(const std::vector<double>& genes, double wi
     start = world_from_text(world_to_text(g.world->state(), ""), "the window's start");
   }
   g.world = std::make_unique<World>(g.s, start);
+  g.apply(*g.world);
   const double t0 = static_cast<double>(start.steps) * g.s.world.step;
+  // the phase offsets the window's run moves (the shadow re-runs each start from the window's own)
+  const std::vector<double> offset_start = g.offset;
+  std::vector<double> offset;
   auto target = [&](std::size_t k, double t, double blend) {
-    return (1 - blend) * g.target(g.running_gait, k, t) + blend * g.target(next, k, t);
+    return (1 - blend) * g.target(g.running_gait, k, t, offset) + blend * g.target(next, k, t, offset);
+  };
+  // the feedback reads the phase of the parameter set being blended in (holding still: no phase, no feedback)
+  auto feed_in = [&](const World& w, double step) {
+    return [&w, &g, &next, &offset, step](double t) {
+      if (offset.empty() || !next) return;
+      for (std::size_t k = 0; k < offset.size(); ++k)
+        offset[k] +=
+            step * g.feedback.rate(w, k, 2 * kPi * next->frequency * t + next->osc[k].phase + offset[k]);
+    };
   };
   auto steps = [](double seconds, double dt) { return static_cast<std::uint64_t>(std::llround(seconds / dt)); };
   WindowResult r;
   const double airborne_start = g.airborne;
   detail::HonestyMeter meter{g.z_rest, airborne_start};
   const double dt = g.s.world.step;
-  r.distance = simulate(*g.world, t0, steps(L.transition, dt), steps(window, dt), target, meter, r.measures);
+  offset = offset_start;
+  r.distance =
+      simulate(*g.world, t0, steps(L.transition, dt), steps(window, dt), target, feed_in(*g.world, dt), meter,
+               r.measures);
+  const std::vector<double> offset_end = offset;
   if (g.world->exploded()) {
     r.verdict = "exploded: " + g.world->explosion();
     r.restored = true;
     r.distance = 0;
     g.world = std::make_unique<World>(g.s, start);
+    g.apply(*g.world);
     return r;
   }
   g.airborne = meter.airborne;
@@ -154,10 +322,12 @@ WindowResult MovingGroup::run_window(const std::vector<double>& genes, double wi
     for (int k = 1; k <= checks; ++k) {
       fine.world.step /= 2;
       World shadow(fine, start);
+      g.apply(shadow);
       detail::HonestyMeter m{g.z_rest, airborne_start};
       Evaluation ev;
+      offset = offset_start;
       const double d = simulate(shadow, t0, steps(L.transition, fine.world.step), steps(window, fine.world.step),
-                                target, m, ev);
+                                target, feed_in(shadow, fine.world.step), m, ev);
       const bool broken = shadow.exploded() || !detail::honesty_verdict(ev, L).empty();
       r.finer.push_back({fine.world.step, broken ? 0 : d});
       r.check_seconds += L.transition + window;
@@ -173,15 +343,46 @@ WindowResult MovingGroup::run_window(const std::vector<double>& genes, double wi
     }
   }
   r.reward = r.verdict.empty() ? r.distance * scale : 0;
+  g.offset = offset_end;
   g.running = genes;
   g.running_gait = next;
   return r;
 }
 
 MovingGroup::Snapshot MovingGroup::snapshot() {
-  if (impl_->loaded) return {*impl_->loaded, impl_->running, impl_->z_rest, impl_->airborne};
+  if (impl_->loaded)
+    return {*impl_->loaded, impl_->running, impl_->z_rest, impl_->airborne, impl_->offset, impl_->perturbation};
   impl_->world->canonicalise();
-  return {impl_->world->state(), impl_->running, impl_->z_rest, impl_->airborne};
+  return {impl_->world->state(), impl_->running, impl_->z_rest, impl_->airborne, impl_->offset, impl_->perturbation};
+}
+
+void MovingGroup::perturb(Perturbation p) {
+  Impl& g = *impl_;
+  if (g.perturbation.kind != Perturbation::Kind::none)
+    throw std::invalid_argument("perturb: the world was changed already (" + to_string(g.perturbation) + ")");
+  const int n = g.world->module_count();
+  const bool per_module = p.kind == Perturbation::Kind::freeze || p.kind == Perturbation::Kind::heavy;
+  if (per_module && (p.module < 0 || p.module >= n))
+    throw std::invalid_argument("perturb: " + to_string(p) + " names module " + std::to_string(p.module) +
+                                ", the group has 0.." + std::to_string(n - 1));
+  if (p.kind == Perturbation::Kind::rough && g.s.world.model != "reference")
+    throw std::invalid_argument("perturb: rough ground needs world.model = \"reference\"");
+  // what the change finds is read from the state a checkpoint holds, so that a resumed run finds the same
+  const WorldState now = g.loaded ? *g.loaded : g.world->state();
+  if (p.kind == Perturbation::Kind::freeze) p.frozen = now.modules[static_cast<std::size_t>(p.module)].target;
+  if (p.kind == Perturbation::Kind::rough) {
+    // the field starts around the group: none of its boxes where a module lies now
+    const World probe(g.s, now);
+    p.clear_centre = probe.centre_of_mass();
+    p.clear_radius = 0;
+    for (int m = 0; m < n; ++m)
+      for (Part part : {Part::long_part, Part::short_part}) {
+        const Vec3 c = probe.body(m, part).pose.pos;
+        p.clear_radius = std::max(p.clear_radius, std::hypot(c[0] - p.clear_centre[0], c[1] - p.clear_centre[1]));
+      }
+    p.clear_radius += g.s.module.long_length + kRoughSide;
+  }
+  g.perturbation = p;  // every window builds its World afresh: the next one is the first to get the change
 }
 std::size_t MovingGroup::genes() const { return genome_size(impl_->wiring, Encoding::harmonic); }
 const World& MovingGroup::world() const { return *impl_->world; }

@@ -6,6 +6,7 @@
 
 #include "modloco/cpg/network.hpp"
 #include "locomotion/cpg_settings.hpp"
+#include "locomotion/feedback.hpp"
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/locomotion.hpp"
 #include "locomotion/honesty.hpp"
@@ -135,7 +136,8 @@ namespace {
 // the oscillators of a gait, one step per physics step
 class Drive {
  public:
-  Drive(const Scenario& s, const Wiring& w, const Gait& g, double step) : gait_(g), step_(step) {
+  Drive(const Scenario& s, const Wiring& w, const Gait& g, double step)
+      : gait_(g), step_(step), feedback_(s.cpg), offset_(g.osc.size(), 0.0) {
     if (g.encoding == Encoding::harmonic) return;
     const LocomotionCpg c = locomotion_cpg(s.cpg, step);
     net_.emplace(c.network);
@@ -156,6 +158,24 @@ class Drive {
     }
   }
 
+  // the sensory feedback of the last physics step into every oscillator's phase (feedback.hpp), before step().
+  // Eq 4.1 keeps its phase offset apart; an Eq 3.5 oscillator's state is turned on its cycle by the same angle
+  // (x - x~, v) = A (sin, cos)(theta + d): the feedback term added to dtheta/dt, split off the network's step.
+  void feed(const World& w) {
+    if (!feedback_.on()) return;
+    for (std::size_t k = 0; k < size(); ++k) {
+      if (!net_) {
+        const double t = static_cast<double>(steps_) * step_;
+        offset_[k] += step_ * feedback_.rate(w, k, 2 * kPi * gait_.frequency * t + gait_.osc[k].phase + offset_[k]);
+        continue;
+      }
+      const double d = step_ * feedback_.rate(w, k, net_->angle(k));
+      if (d == 0) continue;
+      const double a = net_->amplitude(k), theta = net_->angle(k) + d;
+      net_->set_state(k, net_->params(k).x_ref + a * std::sin(theta), a * std::cos(theta));
+    }
+  }
+
   // one step; false when the network diverged
   bool step() {
     ++steps_;
@@ -165,6 +185,7 @@ class Drive {
     if (net_) return net_->x(k);
     const OscGene& o = gait_.osc[k];
     const double t = static_cast<double>(steps_) * step_;
+    if (feedback_.on()) return o.amplitude * std::sin(2 * kPi * gait_.frequency * t + o.phase + offset_[k]) + o.x_ref;
     return o.amplitude * std::sin(2 * kPi * gait_.frequency * t + o.phase) + o.x_ref;
   }
   std::size_t size() const { return gait_.osc.size(); }
@@ -186,6 +207,8 @@ class Drive {
   const Gait& gait_;
   double step_;
   std::uint64_t steps_ = 0;
+  detail::PhaseFeedback feedback_;
+  std::vector<double> offset_;  // Eq 4.1: each oscillator's phase moved by the feedback so far (rad)
   std::optional<cpg::Network> net_;
 };
 
@@ -260,6 +283,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   detail::HonestyMeter meter{w.centre_of_mass()[2]};
   Vec3 p0{0, 0, 0};
   for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
+    drive.feed(w);
     if (!drive.step()) {
       ev.rejected = true;
       ev.reason = "diverged";

@@ -221,6 +221,19 @@ BodyState World::body(int m, Part p) const { return impl_->engine->body(m, p); }
 
 double World::module_mass(int m) const { return impl_->engine->module_mass(m); }
 
+void World::set_gravity(const Vec3& g) { impl_->engine->set_gravity(g); }
+void World::scale_module_mass(int m, double factor) {
+  if (m < 0 || m >= module_count()) throw std::invalid_argument("scale_module_mass: no module " + std::to_string(m));
+  if (!(factor > 0 && factor < 100)) throw std::invalid_argument("scale_module_mass: the factor must be in (0, 100)");
+  impl_->engine->scale_mass(m, factor);
+}
+void World::add_ground_box(const Vec3& centre, const Vec3& size) {
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(centre[i]) || !(size[i] > 0 && size[i] < 1e3))
+      throw std::invalid_argument("add_ground_box: the centre must be finite and each side in (0, 1000) m");
+  impl_->engine->add_ground_box(centre, size);
+}
+
 Vec3 World::centre_of_mass(const std::vector<int>& list) const {
   std::vector<int> all;
   if (list.empty())

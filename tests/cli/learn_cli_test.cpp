@@ -59,7 +59,13 @@ TEST(LearnCli, BadInputIsRefusedWithCode2AndNothingWritten) {
                {" --max-step -1", "--max-step"},
                {" --time forever", "--time"},
                {" --set locomotion.transition=-1", "locomotion.transition"},
-               {" --resume", "checkpoint"}};
+               {" --resume", "checkpoint"},
+               {" --perturb wobble", "--perturb"},
+               {" --perturb freeze:4", "--perturb"},
+               {" --perturb heavy:1:0", "--perturb"},
+               {" --perturb-at 5m", "--perturb-at"},
+               {" --perturb slope --perturb-at never", "--perturb-at"},
+               {" --set cpg.feedback_yaw=500", "cpg.feedback_yaw"}};
   for (const Case& c : cases) {
     const fs::path out = scratch("bad");
     const auto r = run_cli(base + c.args + " --out " + out.string());
@@ -75,19 +81,26 @@ TEST(LearnCli, BadInputIsRefusedWithCode2AndNothingWritten) {
 }
 
 TEST(LearnCli, AProcessKilledMidRunResumesToTheFilesOfAnUnbrokenRun) {
-  const std::string args = " --group " + kGroup + " --time 15s --seed 4 --method random" + kShort;
-  const fs::path whole = scratch("whole"), cut = scratch("cut");
-  ASSERT_EQ(run_cli("learn" + args + " --out " + whole.string()).code, 0);
-  std::vector<std::string> argv{MODLOCO_CLI, "learn", "--group", kGroup, "--time", "15s", "--seed", "4", "--method",
-                                "random", "--set", "locomotion.settle=0.5", "--set", "locomotion.transition=0.5",
-                                "--set", "locomotion.eval_time=2", "--window", "1", "--out", cut.string()};
-  const pid_t pid = modloco::test::spawn_logged(argv, cut.parent_path() / "cut.log");
-  ASSERT_GT(pid, 0);
-  // SIGKILL once the checkpoint of a window exists: anywhere in the next window, or while writing its files
-  bool killed = false;
-  for (int i = 0; i < 60000 && !killed; ++i) {
-    if (fs::exists(cut / "checkpoint")) killed = ::kill(pid, SIGKILL) == 0;
-    if (!killed) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  // open loop, and closed loop with a frozen module from 1 s on (before or after the kill, wherever it lands)
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{}, std::vector<std::string>{"--set", "cpg.feedback_pitch=6", "--perturb", "freeze:1",
+                                                             "--perturb-at", "1s"}}) {
+    std::string args = " --group " + kGroup + " --time 15s --seed 4 --method random" + kShort;
+    for (const std::string& a : extra) args += " " + a;
+    const std::string tag = extra.empty() ? "" : "_perturbed";
+    const fs::path whole = scratch("whole" + tag), cut = scratch("cut" + tag);
+    ASSERT_EQ(run_cli("learn" + args + " --out " + whole.string()).code, 0);
+    std::vector<std::string> argv{MODLOCO_CLI, "learn", "--group", kGroup, "--time", "15s", "--seed", "4", "--method",
+                                  "random", "--set", "locomotion.settle=0.5", "--set", "locomotion.transition=0.5",
+                                  "--set", "locomotion.eval_time=2", "--window", "1", "--out", cut.string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    const pid_t pid = modloco::test::spawn_logged(argv, cut.parent_path() / "cut.log");
+    ASSERT_GT(pid, 0);
+    // SIGKILL once the checkpoint of a window exists: anywhere in the next window, or while writing its files
+    bool killed = false;
+    for (int i = 0; i < 60000 && !killed; ++i) {
+      if (fs::exists(cut / "checkpoint")) killed = ::kill(pid, SIGKILL) == 0;
+      if (!killed) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   const int code = modloco::test::wait_exit_code(pid);
   ASSERT_TRUE(killed);
@@ -95,5 +108,6 @@ TEST(LearnCli, AProcessKilledMidRunResumesToTheFilesOfAnUnbrokenRun) {
   const auto resumed = run_cli("learn" + args + " --out " + cut.string() + " --resume");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
   for (const char* f : {"log.csv", "final.json", "checkpoint"})
-    EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
+    EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << tag << " " << f;
+  }
 }

@@ -218,3 +218,117 @@ TEST(Learn, SettingsOutsideTheirRangesAreNamed) {
   EXPECT_THROW(parse_learn_method("powell"), std::invalid_argument);
   EXPECT_EQ(parse_learn_method("random"), LearnMethod::random);
 }
+
+TEST(Learn, APerturbedClosedLoopRunKilledAndResumedWritesWhatAnUnbrokenRunWrites) {
+  Scenario s = short_scenario();
+  s.cpg.feedback_pitch = 6;
+  s.cpg.feedback_yaw = -2;
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  // freeze strikes before the kill (its held angles come back from the checkpoint), rough after it (its clear
+  // disc is found in the world loaded from the checkpoint); slope and heavy, both before
+  struct Case {
+    const char* perturb;
+    double at;
+  } cases[] = {{"freeze:1", 3.5}, {"rough:0.004", 5}, {"slope:5", 2}, {"heavy:2", 2}};
+  const fs::path plain = fresh("pplain");
+  run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 9.5, plain, false);
+  for (const Case& c : cases) {
+    LearnSettings ls = short_settings(LearnMethod::spsa);
+    ls.perturb = parse_perturbation(c.perturb);
+    ls.perturb_at = c.at;
+    const std::string name = std::string(c.perturb).substr(0, std::string(c.perturb).find(':'));
+    const fs::path whole = fresh("pwhole_" + name), cut = fresh("pcut_" + name);
+    run_learning(s, g, kGroup, ls, 9.5, whole, false);
+    const LearnResult first =
+        run_learning(s, g, kGroup, ls, 9.5, cut, false, [](const LearnStep& st) { return st.window < 2; });
+    ASSERT_EQ(first.windows, 3u);
+    const LearnResult rest = run_learning(s, g, kGroup, ls, 9.5, cut, true);
+    EXPECT_TRUE(rest.finished);
+    for (const char* f : {"log.csv", "final.json", "checkpoint"})
+      EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << c.perturb << ": " << f;
+    const nlohmann::json cp = nlohmann::json::parse(slurp(whole / "checkpoint"));
+    EXPECT_EQ(cp["perturbation"]["kind"], to_string(ls.perturb)) << c.perturb;
+    EXPECT_TRUE(cp["learner"]["perturbed"].get<bool>()) << c.perturb;
+    if (name != "rough")  // the group does not reach the field in 3 s (EachPerturbationChangesTheMotion... does)
+      EXPECT_NE(slurp(plain / "log.csv"), slurp(whole / "log.csv")) << c.perturb << ": the perturbation changed nothing";
+  }
+}
+
+TEST(Learn, EachPerturbationChangesTheMotionOfTheNextWindow) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  std::vector<double> genes(24, 0.4);
+  // the rough field keeps clear of where the group lies, so its first boxes are met a few centimetres later
+  constexpr int kWindows = 6;
+  MovingGroup plain(s, g);
+  plain.run_window(genes, 1, 20, 0);
+  std::vector<double> base;
+  for (int i = 0; i < kWindows; ++i) base.push_back(plain.run_window(genes, 1, 20, 0).distance);
+  for (const char* kind : {"freeze:0", "slope:5", "rough", "heavy:3:2"}) {
+    MovingGroup m(s, g);
+    m.run_window(genes, 1, 20, 0);
+    m.perturb(parse_perturbation(kind));
+    EXPECT_THROW(m.perturb(parse_perturbation("slope")), std::invalid_argument) << "one perturbation per run";
+    int first_change = -1;
+    for (int i = 0; i < kWindows && first_change < 0; ++i)
+      if (m.run_window(genes, 1, 20, 0).distance != base[static_cast<std::size_t>(i)]) first_change = i;
+    EXPECT_GE(first_change, 0) << kind << ": no window moved otherwise";
+    if (std::string(kind) != "rough") EXPECT_EQ(first_change, 0) << kind << ": the very next window changes";
+  }
+  MovingGroup m(s, g);
+  EXPECT_THROW(m.perturb(parse_perturbation("freeze:4")), std::invalid_argument) << "chain4 has modules 0..3";
+}
+
+TEST(Learn, TheRoughFieldIsFixedInTheWorldAndKeepsClearOfTheGroup) {
+  Perturbation p = parse_perturbation("rough:0.004");
+  p.seed = 3;
+  p.clear_centre = {0.1, 0, 0};
+  p.clear_radius = 0.2;
+  const auto a = rough_field(p, {0, 0, 0}, 0.5), b = rough_field(p, {0.3, 0, 0}, 0.5);
+  ASSERT_GT(a.size(), 100u);
+  std::size_t shared = 0;
+  for (const auto& [c, size] : a) {
+    EXPECT_GE(std::hypot(c[0] - 0.1, c[1]), 0.2);
+    EXPECT_LE(size[2], 0.004);
+    EXPECT_GE(size[2], 0.001);
+    EXPECT_EQ(c[2], size[2] / 2) << "standing on the ground";
+    for (const auto& o : b) shared += o == std::make_pair(c, size);
+  }
+  EXPECT_GT(shared, 50u) << "two windows' fields agree where they overlap";
+  p.seed = 4;
+  EXPECT_NE(rough_field(p, {0, 0, 0}, 0.5), a);
+}
+
+TEST(Learn, PerturbationsAreParsedAndBadOnesNamed) {
+  EXPECT_EQ(to_string(parse_perturbation("freeze:2")), "freeze:2");
+  EXPECT_EQ(parse_perturbation("slope").value, 5);
+  EXPECT_EQ(parse_perturbation("slope:-3").value, -3);
+  EXPECT_EQ(parse_perturbation("rough").value, 0.003);
+  EXPECT_EQ(parse_perturbation("heavy:1").value, 1.2);
+  EXPECT_EQ(parse_perturbation("heavy:1:1.5").module, 1);
+  for (const char* bad : {"", "freeze", "freeze:x", "freeze:-1", "slope:90", "slope:5:1", "rough:0.5", "heavy:1:0",
+                          "heavy:1:nan", "wobble"})
+    EXPECT_THROW(parse_perturbation(bad), std::invalid_argument) << bad;
+  LearnSettings ls;
+  ls.perturb_at = -1;
+  EXPECT_EQ(ls.problem().rfind("perturb_at:", 0), 0u);
+}
+
+TEST(Learn, ARunBranchedIntoAPerturbationOnResumeIsTheUnbrokenPerturbedRun) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  LearnSettings perturbed = short_settings(LearnMethod::spsa);
+  perturbed.perturb = parse_perturbation("heavy:1");
+  perturbed.perturb_at = 3.5;
+  const fs::path whole = fresh("branch_whole"), cut = fresh("branch_cut");
+  run_learning(s, g, kGroup, perturbed, 8, whole, false);
+  // the plain run up to 3.5 s, then resumed with the perturbation that strikes there
+  run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 3.5, cut, false);
+  run_learning(s, g, kGroup, perturbed, 8, cut, true);
+  for (const char* f : {"log.csv", "final.json", "checkpoint"}) EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
+  // once it has struck, another perturbation (or none) is refused
+  LearnSettings other = perturbed;
+  other.perturb = parse_perturbation("heavy:2");
+  EXPECT_THROW(run_learning(s, g, kGroup, other, 9.5, cut, true), OutputDirError);
+  EXPECT_THROW(run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 9.5, cut, true), OutputDirError);
+}

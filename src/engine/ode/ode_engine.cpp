@@ -130,6 +130,7 @@ class OdeEngine final : public Engine {
   ~OdeEngine() override {
     dJointGroupDestroy(contacts_group);
     dSpaceDestroy(space);  // destroys the geoms it holds
+    if (bumps) dSpaceDestroy(bumps);
     if (env_space) dSpaceDestroy(env_space);
     dWorldDestroy(world);  // destroys bodies and joints
   }
@@ -137,6 +138,28 @@ class OdeEngine final : public Engine {
   OdeEngine& operator=(const OdeEngine&) = delete;
 
   // --- the seam ---
+
+  void set_gravity(const Vec3& g) override { dWorldSetGravity(world, g[0], g[1], g[2]); }
+  void scale_mass(int m, double factor) override {
+    for (dBodyID b : mods.at(m)->body) {
+      if (!b) continue;
+      dMass mass;
+      dBodyGetMass(b, &mass);
+      dMassAdjust(&mass, mass.mass * factor);
+      dBodySetMass(b, &mass);
+    }
+  }
+  void add_ground_box(const Vec3& centre, const Vec3& size) override {
+    // the fast model collides its environment by hand (ground plane and wall only): no boxes there
+    if (fast) throw std::invalid_argument("ground boxes need world.model = \"reference\"");
+    // a space of their own, collided against the modules' only: hundreds of boxes that never move would
+    // otherwise be hashed with the bodies every step
+    if (!bumps) bumps = dHashSpaceCreate(nullptr);
+    dGeomID g = dCreateBox(bumps, size[0], size[1], size[2]);
+    dGeomSetPosition(g, centre[0], centre[1], centre[2]);
+    dGeomSetData(g, &env_tag);
+    set_category(g, kCatGround);
+  }
 
   int add_module(bool legs) override { return create_module(legs); }
 
@@ -237,6 +260,8 @@ class OdeEngine final : public Engine {
     for (auto& mb : mods) mb->on_ground = mb->on_module = {};
     if (fast) collide_fast();
     else dSpaceCollide(space, this, &OdeEngine::near_callback);
+    if (bumps) dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(bumps), this,
+                              &OdeEngine::near_callback);
   }
   const std::vector<ContactReport>& contacts() const override { return reports; }
   const ContactStats& contact_stats() const override { return stats; }
@@ -432,6 +457,7 @@ class OdeEngine final : public Engine {
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
+  dSpaceID bumps = nullptr;      // boxes fixed to the world that count as ground (add_ground_box)
   dGeomID ground = nullptr;
   std::vector<dGeomID> wall;     // wall segments, in order of angle
   std::vector<std::array<dReal, 6>> aabb;       // fast model: the box geoms' bounding boxes of this step
@@ -782,6 +808,7 @@ Overlap OdeEngine::deepest_overlap() const {
   };
   dSpaceCollide(space, &p, cb);
   if (env_space) dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(env_space), &p, cb);
+  if (bumps) dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(bumps), &p, cb);
   // the environment is reported as `other`
   if (p.best.module < 0) std::swap(p.best.module, p.best.other), std::swap(p.best.part, p.best.other_part);
   return p.best;
