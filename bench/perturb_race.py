@@ -134,7 +134,7 @@ def main():
     r.add_argument("--seeds", type=int, nargs="+", default=[1])
     r.add_argument("--learn", default="10m", help="learning time before the perturbation")
     r.add_argument("--after", default="10m", help="learning time after it")
-    r.add_argument("--kinds", nargs="+", default=["freeze:1", "slope:5", "rough", "heavy:1"])
+    r.add_argument("--kinds", nargs="*", default=["freeze:1", "slope:5", "rough", "heavy:1"])
     r.add_argument("--closed", nargs="+", default=["cpg.feedback_pitch=3"], help="--set options of the closed loop")
     r.add_argument("--procs", type=int, default=1)
     rep = sub.add_parser("report")

@@ -305,7 +305,8 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       return j;
     };
     const bool struck = cp.contains("learner") && cp["learner"].is_object() && cp["learner"].value("perturbed", false);
-    const json theirs = struck ? cp : without_perturbation(cp), ours = struck ? identity : without_perturbation(identity);
+    const json theirs = struck ? cp : without_perturbation(cp);
+    const json ours = struck ? identity : without_perturbation(identity);
     for (const auto& [key, value] : ours.items())
       if (theirs.value(key, json()) != value)
         throw OutputDirError(checkpoint.string() + ": made with other " + key +

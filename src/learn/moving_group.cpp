@@ -1,6 +1,7 @@
 // The physics of on-line learning: one World that is never reset, driven by harmonic oscillators whose parameters
 // change at window boundaries through the seed's §4.2 blend, with the honesty checks of gait.cpp on every window.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -33,28 +34,27 @@ constexpr double kRoughCell = 0.04, kRoughSide = 0.02, kRoughJitter = 0.01;  // 
 // window's start (m): 0.15 m of chain4's half length and 12 s at 0.05 m/s (1 m / 20 s)
 constexpr double kRoughReach = 0.75;
 
+std::string short_number(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 int parse_module(const std::string& text, const std::string& what) {
-  std::size_t used = 0;
   int m = -1;
-  try {
-    m = std::stoi(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || m < 0) throw std::invalid_argument(what + ": '" + text + "' is not a module number");
+  const char* end = text.data() + text.size();
+  const auto [stop, ec] = std::from_chars(text.data(), end, m);
+  if (ec != std::errc() || stop != end || m < 0)
+    throw std::invalid_argument(what + ": '" + text + "' is not a module number");
   return m;
 }
 double parse_value(const std::string& text, const std::string& what, double lo, double hi) {
-  std::size_t used = 0;
   double v = std::nan("");
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !(v > lo && v < hi))
-    throw std::invalid_argument(what + ": '" + text + "' is not a number in (" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + ")");
+  const char* end = text.data() + text.size();
+  const auto [stop, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || stop != end || !(v > lo && v < hi))
+    throw std::invalid_argument(what + ": '" + text + "' is not a number in (" + short_number(lo) + ", " +
+                                short_number(hi) + ")");
   return v;
 }
 }  // namespace

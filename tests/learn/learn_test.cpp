@@ -250,7 +250,7 @@ TEST(Learn, APerturbedClosedLoopRunKilledAndResumedWritesWhatAnUnbrokenRunWrites
     EXPECT_EQ(cp["perturbation"]["kind"], to_string(ls.perturb)) << c.perturb;
     EXPECT_TRUE(cp["learner"]["perturbed"].get<bool>()) << c.perturb;
     if (name != "rough")  // the group does not reach the field in 3 s (EachPerturbationChangesTheMotion... does)
-      EXPECT_NE(slurp(plain / "log.csv"), slurp(whole / "log.csv")) << c.perturb << ": the perturbation changed nothing";
+      EXPECT_NE(slurp(plain / "log.csv"), slurp(whole / "log.csv")) << c.perturb << ": it changed nothing";
   }
 }
 
