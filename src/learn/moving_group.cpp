@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "locomotion/cpg_settings.hpp"
 #include "locomotion/feedback.hpp"
 #include "locomotion/honesty.hpp"
 #include "modloco/learn.hpp"
@@ -184,7 +185,7 @@ struct MovingGroup::Impl {
   Impl(const Scenario& base, const WorldState& group)
       : s(detail::moving_scenario(base)),
         wiring(wire_group(static_cast<int>(group.modules.size()), group.docks)),
-        feedback(s.cpg) {
+        feedback(locomotion_cpg(s.cpg, s.world.step)) {
     for (const ModuleState& m : group.modules)
       for (int a = 0; a < 2; ++a) hold.push_back(m.target[a]);
     if (feedback.on()) offset.assign(hold.size(), 0.0);

@@ -20,6 +20,8 @@ LocomotionCpg locomotion_cpg(const CpgParams& c, double step) {
   l.adapt.tied_backward_error = c.tied_backward_error;
   l.alpha = c.alpha;
   l.link_type = c.link_type;
+  l.feedback_yaw = c.feedback_yaw;
+  l.feedback_pitch = c.feedback_pitch;
   return l;
 }
 

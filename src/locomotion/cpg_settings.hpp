@@ -15,6 +15,8 @@ struct LocomotionCpg {
   double alpha = 2;              ///< cpg.alpha, attraction to the limit cycle (1)
   std::string link_type = "c";   ///< cpg.link_type of the adaptive links, parsed where they are made (phase
                                  ///< encoding only: other encodings never read it)
+  double feedback_yaw = 0;       ///< cpg.feedback_yaw, the closed loop's gain of the yaw oscillators (rad/s)
+  double feedback_pitch = 0;     ///< cpg.feedback_pitch, the same of the pitch oscillators (rad/s)
 };
 
 /// the settings of a locomotion network stepping at `step` (s)

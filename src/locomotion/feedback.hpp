@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstddef>
 
+#include "locomotion/cpg_settings.hpp"
 #include "modloco/controller.hpp"
-#include "modloco/params.hpp"
 #include "modloco/world.hpp"
 
 namespace modloco::detail {
@@ -18,7 +18,7 @@ struct PhaseFeedback {
   double yaw = 0;    ///< sigma of the yaw oscillators (rad/s)
   double pitch = 0;  ///< sigma of the pitch oscillators (rad/s)
 
-  explicit PhaseFeedback(const CpgParams& c) : yaw(c.feedback_yaw), pitch(c.feedback_pitch) {}
+  explicit PhaseFeedback(const LocomotionCpg& c) : yaw(c.feedback_yaw), pitch(c.feedback_pitch) {}
   /// false: open loop, and nothing of this runs (the open-loop results stay bit for bit what they were)
   bool on() const { return yaw != 0 || pitch != 0; }
   /// the feedback term of oscillator k = 2 m + axis at phase psi (rad) in world w (rad/s)

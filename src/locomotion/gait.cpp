@@ -137,7 +137,7 @@ namespace {
 class Drive {
  public:
   Drive(const Scenario& s, const Wiring& w, const Gait& g, double step)
-      : gait_(g), step_(step), feedback_(s.cpg), offset_(g.osc.size(), 0.0) {
+      : gait_(g), step_(step), feedback_(locomotion_cpg(s.cpg, step)), offset_(g.osc.size(), 0.0) {
     if (g.encoding == Encoding::harmonic) return;
     const LocomotionCpg c = locomotion_cpg(s.cpg, step);
     net_.emplace(c.network);

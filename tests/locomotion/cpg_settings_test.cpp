@@ -16,7 +16,7 @@ auto fields(const LocomotionCpg& l) {
   const cpg::AdaptParams& a = l.adapt;
   return std::tuple{n.step, n.abs_tol, n.rel_tol, n.amplitude_floor, n.max_amplitude, n.amplitude_control,
                     a.eta, a.interval, a.momentum, a.epoch_updating, a.epoch, a.amplitude_gain,
-                    a.tied_backward_error, l.alpha, l.link_type};
+                    a.tied_backward_error, l.alpha, l.link_type, l.feedback_yaw, l.feedback_pitch};
 }
 
 // a value of the key other than its default, inside its range
@@ -46,7 +46,7 @@ TEST(LocomotionCpg, EveryCpgKeyReachesTheLocomotionNetwork) {
     }
     EXPECT_NE(fields(l), reference) << p.key << " does not reach the locomotion network";
   }
-  EXPECT_EQ(keys, 15);  // a new cpg.* key is tested here too
+  EXPECT_EQ(keys, 17);  // a new cpg.* key is tested here too
 }
 
 TEST(LocomotionCpg, TiedBackwardErrorIsCarried) {

@@ -45,7 +45,7 @@ TEST(Feedback, TheTermActsOnlyWhileTheShortPartTouchesTheGround) {
   s.world.solver = "step";
   World w(s);
   w.add_module(0, 0, 0, false, Mode::external);
-  detail::PhaseFeedback fb(s.cpg);
+  detail::PhaseFeedback fb(locomotion_cpg(s.cpg, 0.001));
   fb.pitch = 2;
   fb.yaw = -3;
   // no collision pass yet: nothing touched the ground, so no load and no term
@@ -57,7 +57,7 @@ TEST(Feedback, TheTermActsOnlyWhileTheShortPartTouchesTheGround) {
   EXPECT_DOUBLE_EQ(fb.rate(w, 1, 0.3), -2 * std::cos(0.3));
   EXPECT_DOUBLE_EQ(fb.rate(w, 0, 0.3), 3 * std::cos(0.3));
   // gain 0 does nothing, loaded or not
-  detail::PhaseFeedback off(Scenario{}.cpg);
+  detail::PhaseFeedback off(locomotion_cpg(Scenario{}.cpg, 0.001));
   EXPECT_FALSE(off.on());
   EXPECT_EQ(off.rate(w, 0, 0.3), 0);
   EXPECT_EQ(off.rate(w, 1, 0.3), 0);
