@@ -31,6 +31,12 @@ void register_cpg_params(ParamRegistry& r) {
   r.add("cpg.adapt_rule", &S::cpg, &C::adapt_rule, 0, 0, "",
         "\"seed\" (Eq 3.8-3.11) or \"phase\": how adaptive links set their weights");
   r.added_after_hash();
+  r.add("cpg.feedback_yaw", &S::cpg, &C::feedback_yaw, -100, 100, "rad/s",
+        "Tegotae contact feedback gain of the yaw oscillators (0: open loop)");
+  r.added_after_hash();
+  r.add("cpg.feedback_pitch", &S::cpg, &C::feedback_pitch, -100, 100, "rad/s",
+        "Tegotae contact feedback gain of the pitch oscillators (0: open loop)");
+  r.added_after_hash();
 
   r.add("gaits.frequency", &S::gaits, &G::frequency, 1e-3, 100, "Hz", "oscillator frequency");
   r.add("gaits.amplitude_deg", &S::gaits, &G::amplitude_deg, 1e-3, 90, "deg", "limit-cycle amplitude");

@@ -21,6 +21,8 @@ LocomotionCpg locomotion_cpg(const CpgParams& c, double step) {
   l.adapt.rule = cpg::parse_adapt_rule(c.adapt_rule);  // validate(Scenario) has refused any other text
   l.alpha = c.alpha;
   l.link_type = c.link_type;
+  l.feedback_yaw = c.feedback_yaw;
+  l.feedback_pitch = c.feedback_pitch;
   return l;
 }
 
