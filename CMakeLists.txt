@@ -71,6 +71,36 @@ target_link_libraries(modloco
 target_compile_options(modloco PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${MODLOCO_WARNINGS_AS_ERRORS}>:-Werror>)
 set_target_properties(modloco PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# MuJoCo is optional: with it, world.engine = "mujoco" runs a group's locomotion on MuJoCo 2.2 (docs/mujoco.md).
+# Only src/engine/mujoco includes its headers; without it that folder is left out of the library.
+find_package(mujoco CONFIG QUIET)
+option(MODLOCO_MUJOCO "Build the MuJoCo backend when MuJoCo is found (Debian: libmujoco-dev)" ON)
+if(MODLOCO_MUJOCO AND mujoco_FOUND)
+  # Debian's libmujoco-dev 2.2.2 names /usr/include/libqhull_r/ among its include folders without depending on
+  # the package that has it (libqhull-dev); CMake refuses a target with a missing folder, and MuJoCo's own
+  # headers need none of qhull's: keep the folders that exist
+  get_target_property(_mujoco_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+  set(_mujoco_keep)
+  foreach(_d IN LISTS _mujoco_inc)
+    if(EXISTS "${_d}")
+      list(APPEND _mujoco_keep "${_d}")
+    endif()
+  endforeach()
+  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_keep}")
+  target_link_libraries(modloco PRIVATE mujoco::mujoco)
+  target_compile_definitions(modloco PRIVATE MODLOCO_HAVE_MUJOCO=1)
+  set(MODLOCO_HAVE_MUJOCO ON)
+else()
+  set(MODLOCO_HAVE_MUJOCO OFF)
+  get_target_property(_modloco_sources modloco SOURCES)
+  list(FILTER _modloco_sources INCLUDE REGEX "/src/engine/mujoco/")
+  set_source_files_properties(${_modloco_sources} PROPERTIES HEADER_FILE_ONLY ON)
+  target_compile_definitions(modloco PRIVATE MODLOCO_HAVE_MUJOCO=0)
+  if(MODLOCO_MUJOCO)
+    message(STATUS "modloco: MuJoCo not found (Debian: libmujoco-dev): world.engine = \"mujoco\" is unavailable")
+  endif()
+endif()
+
 # MPI is optional: with it, `mpirun -np N modloco sweep` spreads runs over ranks (docs/sweeps.md)
 option(MODLOCO_WITH_MPI "Distribute sweeps over MPI ranks when MPI is found" ON)
 if(MODLOCO_WITH_MPI)

@@ -108,6 +108,8 @@ struct EvaluateOptions {
   ScenarioFlags flags;
   std::string group, params;
   bool allow_artifacts = false;
+  bool cross_engine = false;
+  double cross_tolerance = -1;
 };
 
 int run_evaluate(const EvaluateOptions& o) {
@@ -122,6 +124,8 @@ int run_evaluate(const EvaluateOptions& o) {
   settings.shipped_group = [&](const std::string& name) {
     return find_input(name, settings.params, "groups", ".json");
   };
+  settings.cross_engine = o.cross_engine || o.cross_tolerance >= 0;
+  settings.cross_tolerance = o.cross_tolerance;
   const EvaluateResult r = evaluate_saved_gait(settings);
   const Scenario& s = r.scenario;
   const Evaluation& ev = r.evaluation;
@@ -148,6 +152,16 @@ int run_evaluate(const EvaluateOptions& o) {
   if (ev.finer_runs.empty())
     std::printf("check finer_steps not run (locomotion.step_checks %d; distance at most %.3f m or rejected before)\n",
                 L.step_checks, L.half_step_min);
+  if (!r.other_engine.empty()) {
+    const Evaluation& x = r.other;
+    const double d = x.rejected ? 0 : x.distance;
+    char tol[64] = "none: reported only";
+    if (o.cross_tolerance >= 0) std::snprintf(tol, sizeof tol, "%.0f %%", 100 * o.cross_tolerance);
+    std::printf("check engine %s %.6f m on %s, %.6f m on %s (%+.1f %% of the distance; tolerance %s)%s%s\n",
+                r.other_engine.c_str(), ev.distance, s.world.engine.c_str(), d, r.other_engine.c_str(),
+                ev.distance > 0 ? 100 * (d - ev.distance) / ev.distance : 0.0, tol,
+                x.rejected ? "; rejected there: " : "", x.rejected ? x.reason.c_str() : "");
+  }
   std::printf("%s%s\n", ev.rejected ? "REJECTED: " : "accepted", ev.rejected ? ev.reason.c_str() : "");
   return ev.rejected ? kExitFailed : kExitOk;
 }
@@ -181,6 +195,12 @@ void add_optimise_command(CLI::App& app, Action& action) {
   ev->add_option("--params", e->params, "best.json from modloco optimise, or a shipped gait by name")->required();
   ev->add_option("--group", e->group, "group file or shipped group (default: the one best.json names)");
   ev->add_flag("--allow-artifacts", e->allow_artifacts, "score as the seed did: no honesty checks");
+  ev->add_flag("--cross-engine", e->cross_engine,
+               "run the gait on the other engine too (world.engine ode <-> mujoco) and print both distances");
+  ev->add_option("--cross-tolerance", e->cross_tolerance,
+                 "with --cross-engine: reject when the other engine's distance differs by more than this share")
+      ->type_name("FRACTION")
+      ->check(CLI::Range(0.0, 1e6));
   ev->callback([&action, e] { action = [e] { return run_evaluate(*e); }; });
 }
 

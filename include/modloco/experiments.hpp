@@ -140,15 +140,26 @@ struct EvaluateSettings {
   /// where a group named in best.json that is neither beside best.json nor under the current folder is looked
   /// for (the command line: the installed presets); returns "" or throws when there is none. Empty: nowhere.
   std::function<std::string(const std::string& name)> shipped_group;
+  /// run the gait again on the other engine (world.engine "ode" <-> "mujoco"), every check the same there
+  bool cross_engine = false;
+  /// with cross_engine, reject the gait when the other engine's distance differs from this one's by more than this
+  /// share of it (a run rejected there counts as 0 m); negative: report both distances only (docs/mujoco.md)
+  double cross_tolerance = -1;
 };
 
 struct EvaluateResult {
   Scenario scenario;  ///< the one the gait ran in
   Evaluation evaluation;
+  /// with cross_engine: the other engine's name ("ode" or "mujoco") and its run of the gait
+  std::string other_engine;
+  Evaluation other;
 };
 
+/// the engine world.engine does not name: "mujoco" for "ode" and the other way round
+std::string other_engine(const std::string& engine);
+
 /// check best.json field by field (ConfigError naming the file and the field), load the group, run the gait
-/// once with every honesty check
+/// once with every honesty check (and, with cross_engine, once more on the other engine)
 EvaluateResult evaluate_saved_gait(const EvaluateSettings& settings);
 
 // ---- the main job in one command (`modloco demo`, docs/demo.md)

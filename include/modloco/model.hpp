@@ -16,6 +16,11 @@ enum class StepFallback { quickstep, none };
 enum class PhysicsModel { reference, fast };
 /// the fast model's wheels (world.fast_wheels)
 enum class FastWheels { driven, cylinders, bodies };
+/// the physics engine a world runs on (world.engine)
+enum class EngineKind { ode, mujoco };
+
+/// whether this build has the MuJoCo backend (CMake option MODLOCO_MUJOCO)
+bool mujoco_available();
 
 /// the physics step (s) a world made from `w` takes: world.fast_step for the fast model on quickstep (the
 /// wandering phase), world.step otherwise. Throws std::invalid_argument on an unknown world.model or world.solver.
@@ -26,6 +31,7 @@ const char* effective_step_key(const WorldParams& w);
 /// everything a world needs from a scenario, derived once; the scenario itself is kept as given
 struct Model {
   Scenario scenario;                 ///< the scenario as given (not rewritten)
+  EngineKind engine = EngineKind::ode;  ///< world.engine
   PhysicsModel physics = PhysicsModel::reference;
   bool fast = false;                 ///< physics == fast
   bool driven = false;               ///< fast model without wheel bodies: the wheels are driven contacts

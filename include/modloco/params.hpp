@@ -79,9 +79,11 @@ struct WorldParams {
                                          ///< contact_cfm give at `step` (docs/performance.md, "Why the fast model
                                          ///< docked more"); false (the default, the model the validation
                                          ///< ran): contact_erp and contact_cfm as they are
+  std::string engine = "ode";       ///< physics engine: "ode", or "mujoco" (MuJoCo 2.2) for the locomotion of an
+                                    ///< assembled group only (optimise, evaluate, learn); docs/mujoco.md
 };
 
-/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels) that names
+/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels, engine) that names
 /// nothing known, as (key, message); an empty key when all are known. One list for the configuration's check and
 /// the World's.
 inline std::pair<std::string, std::string> world_choice_problem(const WorldParams& w) {
@@ -94,7 +96,8 @@ inline std::pair<std::string, std::string> world_choice_problem(const WorldParam
                             {"world.step_fallback", &w.step_fallback, {"quickstep", "none"}},
                             {"world.model", &w.model, {"reference", "fast"}},
                             {"world.fast_solver", &w.fast_solver, {"step", "quickstep"}},
-                            {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}}};
+                            {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}},
+                            {"world.engine", &w.engine, {"ode", "mujoco"}}};
   for (const Choice& c : choices) {
     std::string list;
     bool known = false;

@@ -10,6 +10,10 @@
 namespace modloco {
 
 std::unique_ptr<World> make_assembly_world(const Scenario& s) {
+  if (s.world.engine != "ode")
+    throw ConfigError("scenario", 0, "world.engine",
+                      "\"" + s.world.engine + "\" runs only the locomotion of an assembled group (optimise, evaluate, "
+                      "learn): assembly and wandering make docks while they run, and run on \"ode\"");
   auto world = std::make_unique<World>(s);
   Rng rng(derive_seed(s.assembly.seed, 0, "placement"));
   // keep the whole module (half its length plus the wheels) inside the wall

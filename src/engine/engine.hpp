@@ -109,5 +109,13 @@ class Engine {
 
 /// the ODE backend (src/engine/ode)
 std::unique_ptr<Engine> make_ode_engine(const Model& model);
+/// the MuJoCo backend (src/engine/mujoco), for a group whose modules and docks all exist before its first step: it
+/// compiles its model then and refuses modules and docks afterwards (docs/mujoco.md). Throws std::invalid_argument
+/// when this build has no MuJoCo.
+std::unique_ptr<Engine> make_mujoco_engine(const Model& model);
+/// the MJCF text a MuJoCo engine's group compiles to (the engine must come from make_mujoco_engine)
+std::string mujoco_model_xml(const Engine& engine);
+/// the backend the model names (Model::engine)
+std::unique_ptr<Engine> make_engine(const Model& model);
 
 }  // namespace modloco

@@ -427,6 +427,9 @@ void validate(const Scenario& s) {
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
+  if (s.world.engine == "mujoco" && !mujoco_available())
+    throw ConfigError(src, 0, "world.engine",
+                      "\"mujoco\" is not in this build (CMake option MODLOCO_MUJOCO, Debian package libmujoco-dev)");
   const double step = effective_step(s.world);
   const char* step_key = effective_step_key(s.world);
   if (s.wander.period < step)
@@ -455,7 +458,9 @@ std::string dump_toml(const Scenario& s) {
   std::ostringstream o;
   o << "# modloco scenario (effective values)\n";
   std::string section;
+  const Scenario defaults;
   for (const auto& p : detail::registry().params()) {
+    if (p.quiet_at_default && p.get(s) == p.get(defaults)) continue;
     const auto dot = p.info.key.find('.');
     const std::string sec = p.info.key.substr(0, dot);
     if (sec != section) {
@@ -485,7 +490,9 @@ std::string parameters_markdown() {
 
 std::string config_hash(const Scenario& s) {
   std::uint64_t h = fnv1a("modloco-config-v1");
-  for (const auto& p : detail::registry().params()) h = fnv1a(p.info.key + "=" + get_param(s, p.info.key) + "\n", h);
+  const Scenario defaults;
+  for (const auto& p : detail::registry().params())
+    if (!p.quiet_at_default || p.get(s) != p.get(defaults)) h = fnv1a(p.info.key + "=" + get_param(s, p.info.key) + "\n", h);
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;

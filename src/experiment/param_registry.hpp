@@ -19,6 +19,9 @@ struct ParamDesc {
   ParamInfo info;
   std::function<Value(const Scenario&)> get;
   std::function<void(Scenario&, const Value&)> set;
+  /// left out of the dump and the config hash while at its default, so that a key added later leaves the
+  /// files of every run that does not use it byte for byte as they were
+  bool quiet_at_default = false;
 };
 
 class ParamRegistry {
@@ -45,6 +48,8 @@ class ParamRegistry {
     params_.push_back(std::move(d));
   }
   const std::vector<ParamDesc>& params() const { return params_; }
+  /// mark the last key added as quiet_at_default
+  void quiet_at_default() { params_.back().quiet_at_default = true; }
 
  private:
   template <class T>

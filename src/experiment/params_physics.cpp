@@ -68,6 +68,10 @@ void register_physics_params(ParamRegistry& r) {
         "\"bodies\" (the reference's wheel bodies)");
   r.add("world.fast_box_contacts_scaled", &S::world, &WorldParams::fast_box_contacts_scaled, 0, 1, "",
         "fast model: module-module contacts keep the reference's spring and damper at the fast step");
+  r.add("world.engine", &S::world, &WorldParams::engine, 0, 0, "",
+        "\"ode\", or \"mujoco\" (MuJoCo 2.2) for a group's locomotion only: optimise, evaluate, learn "
+        "(docs/mujoco.md)");
+  r.quiet_at_default();  // added 2026-12-17: the dumps and hashes of ODE runs are those of before
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

@@ -1,5 +1,7 @@
 // A saved gait scored again: best.json read field by field, the group it names, one run with every honesty
 // check.
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -7,6 +9,7 @@
 #include "modloco/experiments.hpp"
 #include "modloco/files.hpp"
 #include "modloco/group.hpp"
+#include "modloco/model.hpp"
 #include "modloco/optim/gait_problem.hpp"
 
 namespace modloco {
@@ -102,7 +105,31 @@ EvaluateResult evaluate_saved_gait(const EvaluateSettings& o) {
                       std::to_string(genes.size()) + " genes; the group needs " +
                           std::to_string(genome_size(w, e)));
   result.evaluation = evaluate_genes(s, group, e, genes);
+  if (!o.cross_engine) return result;
+  result.other_engine = other_engine(s.world.engine);
+  Scenario there = s;
+  there.world.engine = result.other_engine;
+  if (there.world.engine == "mujoco" && !mujoco_available())
+    throw ConfigError("--cross-engine", 0, "world.engine",
+                      "\"mujoco\" is not in this build (CMake option MODLOCO_MUJOCO, Debian package libmujoco-dev)");
+  result.other = evaluate_genes(there, group, e, genes);
+  Evaluation& ev = result.evaluation;
+  if (o.cross_tolerance < 0 || ev.rejected) return result;
+  const double d = result.other.rejected ? 0 : result.other.distance;
+  const double change = ev.distance > 0 ? (d - ev.distance) / ev.distance : 0;
+  if (std::abs(change) > o.cross_tolerance) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf, "engine-dependent: %.3f m on %s, %.3f m on %s (%+.0f %%, tolerance %.0f %%)%s%s",
+                  ev.distance, s.world.engine.c_str(), d, result.other_engine.c_str(), 100 * change,
+                  100 * o.cross_tolerance, result.other.rejected ? ", rejected there: " : "",
+                  result.other.rejected ? result.other.reason.c_str() : "");
+    ev.rejected = true;
+    ev.reason = buf;
+    ev.fitness = 0;
+  }
   return result;
 }
+
+std::string other_engine(const std::string& engine) { return engine == "mujoco" ? "ode" : "mujoco"; }
 
 }  // namespace modloco

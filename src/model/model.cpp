@@ -46,6 +46,7 @@ Model compile_model(const Scenario& s) {
   check_choices(w);
   Model m;
   m.scenario = s;
+  m.engine = w.engine == "mujoco" ? EngineKind::mujoco : EngineKind::ode;
   m.physics = w.model == "fast" ? PhysicsModel::fast : PhysicsModel::reference;
   m.fast = m.physics == PhysicsModel::fast;
   m.fast_wheels = w.fast_wheels == "cylinders" ? FastWheels::cylinders

@@ -16,7 +16,7 @@ namespace modloco {
 struct World::Impl {
   const Model model;
   const Scenario& sc = model.scenario;
-  std::unique_ptr<Engine> engine = make_ode_engine(model);
+  std::unique_ptr<Engine> engine = make_engine(model);
   std::vector<ModuleState> mods;  // controller state; body states are the engine's, read on demand
   DockModes modes{sc, mods};       // the mode machine, with the wanderer and the external controllers
   DockingHook docking;

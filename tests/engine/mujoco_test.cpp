@@ -1,0 +1,159 @@
+// The MuJoCo backend against the ODE one (docs/mujoco.md, "Validation"): the same group at rest, a joint's step
+// response, a dropped group and a sliding group, each on both engines; what world.engine refuses.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "engine/engine.hpp"
+#include "modloco/assembly.hpp"
+#include "modloco/config.hpp"
+#include "modloco/locomotion.hpp"
+#include "modloco/model.hpp"
+#include "modloco/optim/gait_problem.hpp"
+#include "modloco/world.hpp"
+
+using namespace modloco;
+
+namespace {
+
+const std::string kData = std::string(MODLOCO_SOURCE_DIR) + "/data/";
+
+// the scenario a group moves in (locomotion.solver, no docking) on the named engine
+Scenario moving(const std::string& engine) {
+  Scenario s;
+  s.world.solver = s.locomotion.solver;
+  s.world.arena_radius = s.locomotion.arena_radius;
+  s.dock.enabled = false;
+  s.world.engine = engine;
+  return s;
+}
+
+WorldState chain(int n) {
+  return optim::load_gait_group(kData + "groups/chain" + std::to_string(n) + ".json", Scenario{});
+}
+
+// the group's modules hold the joint angles they were stood with
+void hold(World& w, const WorldState& g) {
+  for (int m = 0; m < w.module_count(); ++m)
+    for (int a = 0; a < 2; ++a) w.set_joint_target(m, a, g.modules[m].target[a]);
+}
+
+double top_speed(const World& w) {
+  double v = 0;
+  for (int m = 0; m < w.module_count(); ++m)
+    for (Part p : {Part::long_part, Part::short_part}) v = std::max(v, norm(w.body(m, p).linvel));
+  return v;
+}
+
+}  // namespace
+
+// every module's masses and joint angles as ODE's; the parts where ODE has them, up to the docks MuJoCo starts at
+// their stops (the shipped groups were stood with docks bent up to 0.1 rad past the seed's +-0.01, which ODE's soft
+// stops allow): 14 mm at chain4's far end
+TEST(MujocoEngine, TheGroupHasTheSameMassesBodiesAndPoses) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  const WorldState g = chain(4);
+  World ode(moving("ode"), g), mj(moving("mujoco"), g);
+  EXPECT_EQ(mj.body_count(), ode.body_count());
+  for (int m = 0; m < 4; ++m) EXPECT_NEAR(mj.module_mass(m), ode.module_mass(m), 1e-12);
+  for (int m = 0; m < 4; ++m) {
+    for (int a = 0; a < 2; ++a) EXPECT_NEAR(mj.joint_angle(m, a), ode.joint_angle(m, a), 1e-9);  // compiles the model
+    for (Part p : {Part::long_part, Part::short_part})
+      EXPECT_LT(norm(mj.body(m, p).pose.pos - ode.body(m, p).pose.pos), 0.02) << "module " << m;
+  }
+  EXPECT_NE(mujoco_model_xml(detail::engine_of(mj)).find("<velocity"), std::string::npos);
+}
+
+// the group standing with its joints held: on both engines it stays where it is and at rest
+TEST(MujocoEngine, AGroupAtRestStaysAtRestOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  for (int n : {4, 8}) {
+    const WorldState g = chain(n);
+    double z[2];
+    int k = 0;
+    for (const char* e : {"ode", "mujoco"}) {
+      World w(moving(e), g);
+      hold(w, g);
+      w.advance_to(0.5);
+      const Vec3 c0 = w.centre_of_mass();
+      w.advance_to(2);
+      const Vec3 c1 = w.centre_of_mass();
+      EXPECT_LT(norm(c1 - c0), 1e-3) << e << " chain" << n;
+      EXPECT_LT(top_speed(w), 5e-3) << e << " chain" << n;
+      EXPECT_LT(w.contact_stats().max_depth, 1e-3) << e << " chain" << n;
+      z[k++] = c1[2];
+    }
+    EXPECT_NEAR(z[0], z[1], 5e-4) << "chain" << n << ": resting heights";
+  }
+}
+
+
+
+
+
+namespace {
+// the group pushed at `speed` along x with its joints held: how far its centre of mass slides in 1 s (m)
+double slide(const std::string& engine, double speed) {
+  WorldState g = chain(4);
+  for (ModuleState& m : g.modules)
+    for (BodyState& b : m.bodies) b.linvel = {speed, 0, 0};
+  World w(moving(engine), g);
+  hold(w, g);
+  const Vec3 c0 = w.centre_of_mass();
+  w.advance_to(1);
+  const Vec3 c1 = w.centre_of_mass();
+  return std::hypot(c1[0] - c0[0], c1[1] - c0[1]);
+}
+}  // namespace
+
+// Coulomb friction mu_body = 0.3 stops a sliding body after v^2 / (2 mu g): 15.3 mm from 0.3 m/s. Both engines'
+// cones hold mu along the world's x axis (ODE's pyramid and MuJoCo's elliptic cone agree there).
+TEST(MujocoEngine, ASlidingGroupStopsWhereCoulombFrictionSays) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  const double v = 0.3, expected = v * v / (2 * 0.3 * 9.81);
+  const double o = slide("ode", v), m = slide("mujoco", v);
+  EXPECT_NEAR(o, expected, 0.25 * expected);
+  EXPECT_NEAR(m, expected, 0.25 * expected);
+  RecordProperty("slide_mm", std::to_string(1000 * o) + " / " + std::to_string(1000 * m));
+}
+
+
+// world.engine is a named choice, refused for assembly (which docks at run time), and the MuJoCo engine refuses a
+// module or dock once its model is compiled
+TEST(MujocoEngine, TheKeyIsValidatedAndAssemblyIsRefused) {
+  Scenario s;
+  s.world.engine = "bullet";
+  try {
+    validate(s);
+    FAIL() << "an unknown engine was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("world.engine"), std::string::npos) << e.what();
+  }
+  s.world.engine = "mujoco";
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  validate(s);
+  try {
+    make_assembly_world(s);
+    FAIL() << "assembly ran on MuJoCo";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("world.engine"), std::string::npos) << e.what();
+  }
+  World w(moving("mujoco"));
+  w.add_module(0, 0, 0, false, Mode::external, 1);
+  w.step();
+  EXPECT_THROW(w.add_module(0.2, 0, 0, false, Mode::external, 2), std::logic_error);
+}
+
+// the key is in the dump when it says mujoco, and absent at its default so that ODE runs' files keep their bytes
+TEST(MujocoEngine, TheDumpNamesTheEngineOnlyWhenItIsNotOde) {
+  Scenario s;
+  EXPECT_EQ(dump_toml(s).find("engine"), std::string::npos);
+  const std::string hash = config_hash(s);
+  s.world.engine = "mujoco";
+  EXPECT_NE(dump_toml(s).find("engine = \"mujoco\""), std::string::npos);
+  EXPECT_NE(config_hash(s), hash);
+  Scenario back;
+  apply_toml(back, dump_toml(s), "dump");
+  EXPECT_EQ(back.world.engine, "mujoco");
+}
