@@ -20,3 +20,7 @@ target_link_libraries(modloco_fastbias_probe PRIVATE modloco nlohmann_json::nloh
 # (docs/oscillators.md)
 add_executable(modloco_cpg_bench cpg_bench.cpp)
 target_link_libraries(modloco_cpg_bench PRIVATE modloco)
+# evaluations per core-hour on ODE and on MuJoCo, chain4 and chain8 (docs/mujoco.md, "Throughput")
+add_executable(modloco_engine_bench engine_bench.cpp)
+target_link_libraries(modloco_engine_bench PRIVATE modloco)
+target_compile_definitions(modloco_engine_bench PRIVATE MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -46,6 +46,14 @@ TEST(Layering, OdeIsIncludedOnlyInTheOdeBackend) {
   for (const auto& [file, header] : includes(kRoot / "include")) EXPECT_NE(header.rfind("ode/", 0), 0u) << file;
 }
 
+// MuJoCo likewise, only under src/engine/mujoco (docs/mujoco.md); the public headers name none of its types
+TEST(Layering, MujocoIsIncludedOnlyInTheMujocoBackend) {
+  for (const auto& [file, header] : includes(kRoot / "src"))
+    if (header.rfind("mujoco/", 0) == 0)
+      EXPECT_EQ(fs::relative(file, kRoot).string().rfind("src/engine/mujoco/", 0), 0u) << file;
+  for (const auto& [file, header] : includes(kRoot / "include")) EXPECT_NE(header.rfind("mujoco/", 0), 0u) << file;
+}
+
 TEST(Layering, TheEngineKnowsNoDockingControlOrOscillators) {
   for (const auto& [file, header] : includes(kRoot / "src/engine"))
     for (const char* above : {"docking", "dock_modes", "wander", "controller", "cpg", "locomotion", "assembly"})
