@@ -107,6 +107,10 @@ class Engine {
   virtual std::uint64_t solver_fallbacks() const = 0;
 };
 
+/// why a body's state flags the run exploded (not finite, faster than world.explode_speed, spinning faster than
+/// world.explode_spin); empty when it is sound. One rule for every backend.
+std::string unsound(const BodyState& s, const WorldParams& w);
+
 /// the ODE backend (src/engine/ode)
 std::unique_ptr<Engine> make_ode_engine(const Model& model);
 /// the MuJoCo backend (src/engine/mujoco), for a group whose modules and docks all exist before its first step: it

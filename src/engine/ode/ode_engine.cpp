@@ -345,16 +345,8 @@ class OdeEngine final : public Engine {
     for (std::size_t m = 0; m < mods.size(); ++m) {
       for (dBodyID b : mods[m]->body) {
         if (!b) continue;
-        const BodyState s = body_state(b);
-        bool finite = true;
-        for (double x : {s.pose.pos[0], s.pose.pos[1], s.pose.pos[2], s.linvel[0], s.linvel[1], s.linvel[2],
-                         s.angvel[0], s.angvel[1], s.angvel[2]})
-          finite = finite && std::isfinite(x);
-        std::string why;
-        if (!finite) why = "non-finite position or velocity";
-        else if (norm(s.linvel) > sc.world.explode_speed) why = "speed above world.explode_speed";
-        else if (norm(s.angvel) > sc.world.explode_spin) why = "spin above world.explode_spin";
-        if (!why.empty()) return std::pair{static_cast<int>(m), why};
+        if (const std::string why = unsound(body_state(b), sc.world); !why.empty())
+          return std::pair{static_cast<int>(m), why};
       }
     }
     return std::nullopt;
