@@ -119,6 +119,39 @@ TEST(MujocoEngine, ASlidingGroupStopsWhereCoulombFrictionSays) {
 }
 
 
+namespace {
+// one module lying on the ground with its long part pinned; the yaw target steps to `target` at t = 0: the time
+// (s) until the angle first reaches 90 % of it, and the angle after 0.3 s
+std::pair<double, double> step_response(const std::string& engine, double target) {
+  World w(moving(engine));
+  w.add_module(0, 0, 0, false, Mode::external, 1);
+  w.pin(0);
+  w.set_passive(0, false);
+  w.set_joint_target(0, 0, target);
+  w.set_joint_target(0, 1, 0);
+  double t90 = -1;
+  while (w.time() < 0.3 - 1e-9) {
+    w.step();
+    if (t90 < 0 && w.joint_angle(0, 0) >= 0.9 * target) t90 = w.time();
+  }
+  return {t90, w.joint_angle(0, 0)};
+}
+}  // namespace
+
+// ODE's motor is a velocity constraint kp (target - angle): an exponential of time constant 1 / kp = 25 ms, 90 % at
+// ln 10 / kp = 58 ms; MuJoCo's servo follows the same commanded speed. (Before the module's two parts were
+// excluded from colliding, the pinned long part, welded to the world, blocked the short one at 0.19 rad.)
+TEST(MujocoEngine, AJointStepResponseFollowsTheMotorLawOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  const double expected = std::log(10.0) / Scenario{}.module.kp;
+  for (const char* e : {"ode", "mujoco"}) {
+    const auto [t90, end] = step_response(e, 0.5);
+    EXPECT_NEAR(t90, expected, 0.01) << e;
+    EXPECT_NEAR(end, 0.5, 0.01) << e;
+    RecordProperty(std::string(e) + "_t90_ms", std::to_string(1000 * t90));
+  }
+}
+
 // world.engine is a named choice, refused for assembly (which docks at run time), and the MuJoCo engine refuses a
 // module or dock once its model is compiled
 TEST(MujocoEngine, TheKeyIsValidatedAndAssemblyIsRefused) {

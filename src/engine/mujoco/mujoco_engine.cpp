@@ -510,7 +510,17 @@ class MujocoEngine final : public Engine {
     }
     for (std::size_t i = 0; i < nodes.size(); ++i)
       if (nodes[i].parent < 0) o << body_xml(static_cast<int>(i));
-    o << "</worldbody><actuator>";
+    // ODE's rule: the two parts of one module never collide, nor do two docked parts. MuJoCo's own filter (parent
+    // and child) leaves them colliding when the parent is welded to the world (a pinned module)
+    o << "</worldbody><contact>";
+    auto exclude = [&](int m1, int p1, int m2, int p2) {
+      o << "<exclude body1='m" << m1 << "p" << p1 << "' body2='m" << m2 << "p" << p2 << "'/>";
+    };
+    for (int m = 0; m < module_count(); ++m) exclude(m, 0, m, 1);
+    for (const Dock& d : docks_)
+      exclude(d.a.module, static_cast<int>(face_geometry(sc.module, d.a.face).part), d.b.module,
+              static_cast<int>(face_geometry(sc.module, d.b.face).part));
+    o << "</contact><actuator>";
     for (int m = 0; m < module_count(); ++m)
       for (int k = 0; k < 2; ++k) {
         const Node& n = nodes[joint_node[m]];
