@@ -47,13 +47,16 @@ std::string get_param(const Scenario& s, std::string_view key);
 /// check cross-parameter constraints (e.g. the step against the period); throws ConfigError
 void validate(const Scenario& s);
 
-/// the effective scenario as TOML, every key, with units and ranges as comments
+/// the effective scenario as TOML, with units and ranges as comments: every key, except that the keys added after
+/// the config hash was defined (cpg.adapt_rule, cpg.feedback_yaw, cpg.feedback_pitch, locomotion.phase_genome,
+/// world.engine) appear only when set away from their default, so the files of a run that leaves them alone keep
+/// their bytes; parameters_markdown() lists them all
 std::string dump_toml(const Scenario& s);
 /// parameter table as a Markdown table (docs/parameters.md)
 std::string parameters_markdown();
 /// 16 hex digits identifying every parameter value (FNV-1a of the canonical dump without comments). Keys added
-/// after the hash was defined (cpg.adapt_rule, locomotion.phase_genome) count only when set away from their
-/// default, so a scenario that leaves them alone keeps the hash it had before they existed.
+/// after the hash was defined count only when set away from their default (as in dump_toml), so a scenario that
+/// leaves them alone keeps the hash it had before they existed.
 std::string config_hash(const Scenario& s);
 
 }  // namespace modloco

@@ -113,7 +113,19 @@ class Engine {
   virtual std::uint64_t solver_fallbacks() const = 0;
 };
 
+/// why a body's state flags the run exploded (not finite, faster than world.explode_speed, spinning faster than
+/// world.explode_spin); empty when it is sound. One rule for every backend.
+std::string unsound(const BodyState& s, const WorldParams& w);
+
 /// the ODE backend (src/engine/ode)
 std::unique_ptr<Engine> make_ode_engine(const Model& model);
+/// the MuJoCo backend (src/engine/mujoco), for a group whose modules and docks all exist before its first step: it
+/// compiles its model then and refuses modules and docks afterwards (docs/mujoco.md). Throws std::invalid_argument
+/// when this build has no MuJoCo.
+std::unique_ptr<Engine> make_mujoco_engine(const Model& model);
+/// the MJCF text a MuJoCo engine's group compiles to (the engine must come from make_mujoco_engine)
+std::string mujoco_model_xml(const Engine& engine);
+/// the backend the model names (Model::engine)
+std::unique_ptr<Engine> make_engine(const Model& model);
 
 }  // namespace modloco

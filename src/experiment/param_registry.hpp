@@ -19,9 +19,11 @@ struct ParamDesc {
   ParamInfo info;
   std::function<Value(const Scenario&)> get;
   std::function<void(Scenario&, const Value&)> set;
-  /// false for a key added after the config hash was defined: it enters the hash only when set away from its
-  /// default, so that every scenario that could be written before it keeps its hash (resume, sweep ids)
-  bool hashed_at_default = true;
+  /// left out of the dump and the config hash while at its default, so that a key added later leaves the
+  /// files of every run that does not use it byte for byte as they were (and its hash: old runs resume, sweep
+  /// ids stay). Every key added since the hash was defined (2026-12-17 on) is quiet; docs/parameters.md and
+  /// `config --markdown` list every key.
+  bool quiet_at_default = false;
 };
 
 class ParamRegistry {
@@ -47,9 +49,9 @@ class ParamRegistry {
     };
     params_.push_back(std::move(d));
   }
-  /// the key added last came after the config hash was defined (ParamDesc::hashed_at_default)
-  void added_after_hash() { params_.back().hashed_at_default = false; }
   const std::vector<ParamDesc>& params() const { return params_; }
+  /// mark the last key added as quiet_at_default
+  void quiet_at_default() { params_.back().quiet_at_default = true; }
 
  private:
   template <class T>

@@ -39,7 +39,7 @@ void register_locomotion_params(ParamRegistry& r) {
         "re-runs at the step halved 1..this many times");
   r.add("locomotion.phase_genome", &S::locomotion, &L::phase_genome, 0, 0, "",
         "phase encoding's genome: \"seed\", \"per_oscillator\" or \"tree\"");
-  r.added_after_hash();
+  r.quiet_at_default();
 }
 
 }  // namespace modloco::detail
