@@ -228,6 +228,25 @@ class MujocoEngine final : public Engine {
     if (mjm) refuse("a pin");
     pinned.insert(m);
   }
+  // the perturbations of on-line learning (modloco learn --perturb): gravity and masses are fields of the
+  // compiled model, changed in place; a ground box would need a new model, so rough ground stays on ODE
+  void set_gravity(const Vec3& g) override {
+    build();
+    for (int k = 0; k < 3; ++k) mjm->opt.gravity[k] = g[k];
+  }
+  void scale_mass(int m, double factor) override {
+    build();
+    for (int i = 0; i < 2; ++i) {
+      const int b = body_id.at(static_cast<std::size_t>(m))[i];
+      mjm->body_mass[b] *= factor;
+      for (int k = 0; k < 3; ++k) mjm->body_inertia[3 * b + k] *= factor;
+    }
+    mj_setConst(mjm, data);  // the quantities MuJoCo derives from masses (subtree masses, the mass matrix's scale)
+  }
+  void add_ground_box(const Vec3&, const Vec3&) override {
+    throw std::logic_error("world.engine \"mujoco\": no ground boxes (rough ground) in a compiled model; use the "
+                           "ODE engine for --perturb rough");
+  }
 
   std::optional<std::pair<int, std::string>> unsound_body() const override {
     build();
