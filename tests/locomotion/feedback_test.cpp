@@ -116,5 +116,8 @@ TEST(Feedback, GainsOutsideTheirRangeAreRefused) {
   EXPECT_THROW(set_param(s, "cpg.feedback_yaw", "-1e3", "--set"), ConfigError);
   EXPECT_THROW(set_param(s, "cpg.feedback_yaw", "nan", "--set"), ConfigError);
   EXPECT_THROW(set_param(s, "cpg.feedback_yaw", "fast", "--set"), ConfigError);
-  EXPECT_NE(dump_toml(Scenario{}).find("feedback_yaw"), std::string::npos);
+  // a key added after the config hash: in the dump (and hash) only away from its default, listed in the markdown
+  EXPECT_EQ(dump_toml(Scenario{}).find("feedback_yaw"), std::string::npos);
+  EXPECT_NE(dump_toml(s).find("feedback_pitch = -2.5"), std::string::npos);
+  EXPECT_NE(parameters_markdown().find("cpg.feedback_yaw"), std::string::npos);
 }
