@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def run_one(modloco, out, group, method, seed, time, extra):
-    d = out / f"{group}-{method}-s{seed}"
+    d = out / f"{group.replace('/', '_')}-{method}-s{seed}"  # study/s3-row1: one folder level, as report reads
     if (d / "done").exists():
         return d
     cmd = ["nice", "-n", "10", modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
