@@ -24,7 +24,7 @@
 
 #include "modloco/assembly.hpp"
 #include "modloco/config.hpp"
-#include "physics/fast_validation.hpp"
+#include "stats/two_sample.hpp"
 #include "validation_settings.hpp"
 
 using namespace modloco;

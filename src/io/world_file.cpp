@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "../experiment/param_registry.hpp"
+#include "../config/param_registry.hpp"
 #include "io/json_input.hpp"
 #include "modloco/files.hpp"
 #include "modloco/module.hpp"

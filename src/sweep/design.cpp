@@ -8,7 +8,7 @@
 #include <map>
 #include <sstream>
 
-#include "experiment/toml_guard.hpp"
+#include "config/toml_guard.hpp"
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
 #include "modloco/rng.hpp"

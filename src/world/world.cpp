@@ -9,7 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "assembly/docking_hook.hpp"
+#include "docking/docking_hook.hpp"
 #include "control/dock_modes.hpp"
 #include "engine/engine.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "modloco/assembly.hpp"
 #include "modloco/world.hpp"
-#include "physics/fast_validation.hpp"
+#include "stats/two_sample.hpp"
 
 using namespace modloco;
 

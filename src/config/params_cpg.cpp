@@ -1,5 +1,5 @@
 // Keys of the cpg (oscillator networks) and gaits (quadruped experiment) sections.
-#include "experiment/param_registry.hpp"
+#include "config/param_registry.hpp"
 
 namespace modloco::detail {
 

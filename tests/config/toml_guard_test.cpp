@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "experiment/toml_guard.hpp"
+#include "config/toml_guard.hpp"
 #include "modloco/config.hpp"
 
 using modloco::ConfigError;

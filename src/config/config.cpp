@@ -4,8 +4,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "experiment/param_registry.hpp"
-#include "experiment/toml_guard.hpp"
+#include "config/param_registry.hpp"
+#include "config/toml_guard.hpp"
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
 #include "modloco/model.hpp"

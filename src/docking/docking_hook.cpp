@@ -1,5 +1,5 @@
 // Docking as a contact hook: the engine reports contacts, the seed's tests decide, the engine makes the joint.
-#include "assembly/docking_hook.hpp"
+#include "docking/docking_hook.hpp"
 
 #include <algorithm>
 #include <tuple>

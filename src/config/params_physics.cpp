@@ -1,7 +1,7 @@
 // Keys of the module, world, wandering, docking and assembly sections.
 #include <limits>
 
-#include "experiment/param_registry.hpp"
+#include "config/param_registry.hpp"
 
 namespace modloco::detail {
 

@@ -1,5 +1,5 @@
 // Keys of the locomotion section: group evaluation and the honesty checks.
-#include "experiment/param_registry.hpp"
+#include "config/param_registry.hpp"
 
 namespace modloco::detail {
 
