@@ -15,7 +15,7 @@
 #include "modloco/model.hpp"
 #include "modloco/module.hpp"
 #include "modloco/types.hpp"
-#include "modloco/world.hpp"
+#include "modloco/state.hpp"
 
 namespace modloco {
 

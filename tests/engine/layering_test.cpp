@@ -61,11 +61,35 @@ TEST(Layering, TheEngineKnowsNoDockingControlOrOscillators) {
 }
 
 TEST(Layering, DockingAndControlSeeNoOde) {
-  for (const char* dir : {"src/assembly", "src/control", "src/world", "src/locomotion", "src/model"})
+  for (const char* dir : {"src/docking", "src/control", "src/world", "src/locomotion", "src/model"})
     for (const auto& [file, header] : includes(kRoot / dir)) {
       EXPECT_NE(header.rfind("ode/", 0), 0u) << file;
       EXPECT_EQ(header.find("engine/ode"), std::string::npos) << file;
     }
+}
+
+// docking (the contact hook and its tests) sits below the World and the experiments: it names none of them, nor
+// the controllers, oscillators or optimisers
+TEST(Layering, DockingKnowsNothingAboveIt) {
+  int seen = 0;
+  for (const auto& [file, header] : includes(kRoot / "src/docking")) {
+    ++seen;
+    for (const char* above : {"world", "experiments", "assembly", "dock_modes", "wander", "controller", "cpg",
+                              "locomotion", "learn", "optim", "sweep", "parallel"})
+      EXPECT_EQ(header.find(above), std::string::npos) << file << " includes " << header;
+  }
+  EXPECT_GT(seen, 0);
+}
+
+// the folders a newcomer looks for (README, Layout) exist, and the old names are gone
+TEST(Layering, TheLayoutNamesTheArchitecture) {
+  for (const char* dir : {"src/model", "src/engine/ode", "src/engine/mujoco", "src/control", "src/docking", "src/cpg",
+                          "src/locomotion", "src/learn", "src/optim", "src/parallel", "src/experiments", "src/io",
+                          "src/config", "src/world"})
+    EXPECT_TRUE(fs::is_directory(kRoot / dir)) << dir;
+  EXPECT_TRUE(fs::is_regular_file(kRoot / "include/modloco/state.hpp"));
+  for (const char* old : {"src/assembly", "src/experiment", "src/physics"})
+    EXPECT_FALSE(fs::exists(kRoot / old)) << old;
 }
 
 }  // namespace
