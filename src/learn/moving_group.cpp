@@ -4,10 +4,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 #include "locomotion/cpg_settings.hpp"
 #include "locomotion/feedback.hpp"
+#include "locomotion/group_drive.hpp"
 #include "locomotion/honesty.hpp"
 #include "modloco/learn.hpp"
 #include "modloco/rng.hpp"
@@ -243,16 +245,22 @@ double simulate(World& w, double t0, std::uint64_t blend_steps, std::uint64_t wi
                 const Feed& feed, detail::HonestyMeter& meter, Evaluation& ev) {
   const double dt = w.scenario().world.step;
   Vec3 p0 = w.centre_of_mass();
+  double blend = 0, t = t0;
+  const auto drive = std::make_shared<detail::GroupDrive>(
+      [&](std::uint64_t i) {
+        blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
+        feed(t0 + static_cast<double>(i) * dt);
+        t = t0 + static_cast<double>(i + 1) * dt;  // the time at the end of the coming step
+        return true;
+      },
+      [&](std::size_t k) { return target(k, t, blend); });
+  for (int m = 0; m < w.module_count(); ++m) w.set_controller(m, drive);
   for (std::uint64_t i = 0; i < blend_steps + window_steps && !w.exploded(); ++i) {
-    const double blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
-    feed(t0 + static_cast<double>(i) * dt);
-    const double t = t0 + static_cast<double>(i + 1) * dt;  // the time at the end of the coming step
-    for (int m = 0; m < w.module_count(); ++m)
-      for (int a = 0; a < 2; ++a) w.set_joint_target(m, a, target(static_cast<std::size_t>(2 * m + a), t, blend));
     w.step();
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     meter.observe(w, ev);
   }
+  for (int m = 0; m < w.module_count(); ++m) w.set_controller(m, nullptr);
   const Vec3 p1 = w.centre_of_mass();
   return std::hypot(p1[0] - p0[0], p1[1] - p0[1]);
 }

@@ -1,12 +1,14 @@
 // Gaits of assembled groups: wiring, the seed's three encodings, and the evaluation with its honesty checks.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 
 #include "modloco/cpg/network.hpp"
 #include "locomotion/cpg_settings.hpp"
 #include "locomotion/feedback.hpp"
+#include "locomotion/group_drive.hpp"
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/locomotion.hpp"
 #include "locomotion/honesty.hpp"
@@ -337,28 +339,33 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   }
   detail::HonestyMeter meter{w.centre_of_mass()[2]};
   Vec3 p0{0, 0, 0};
+  double blend = 0;
+  const auto drive_ctl = std::make_shared<detail::GroupDrive>(
+      [&](std::uint64_t i) {
+        drive.feed(w);
+        if (!drive.step()) return false;
+        blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
+        return true;
+      },
+      [&](std::size_t k) { return (1 - blend) * hold[k] + blend * drive.x(k); });
+  for (int m = 0; m < w.module_count(); ++m) w.set_controller(m, drive_ctl);
   for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
-    drive.feed(w);
-    if (!drive.step()) {
+    w.step();
+    if (drive_ctl->diverged()) {
       ev.rejected = true;
       ev.reason = "diverged";
       break;
     }
-    const double blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
-    for (int m = 0; m < w.module_count(); ++m)
-      for (int a = 0; a < 2; ++a) {
-        const std::size_t k = 2 * m + a;
-        w.set_joint_target(m, a, (1 - blend) * hold[k] + blend * drive.x(k));
-      }
-    w.step();
     if (observer) observer->step(w);
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     meter.observe(w, ev);  // the honesty measures, over the transition and the evaluation
   }
   if (observer) observer->end(w);
-  ev.sim_seconds += w.time();
+  // a diverged network is found during the step it diverged in, which the World then finished with the commands
+  // left as they were: that step is not counted, as the evaluation ended before it
+  ev.sim_seconds += drive_ctl->diverged() ? static_cast<double>(w.steps() - 1) * w.model().step : w.time();
   if (blend_steps == 0) p0 = w.centre_of_mass();  // (unreachable with a transition; kept for transition = 0)
-  if (w.exploded()) {
+  if (!drive_ctl->diverged() && w.exploded()) {
     ev.rejected = true;
     ev.reason = "exploded: " + w.explosion();
   }
