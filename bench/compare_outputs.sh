@@ -42,6 +42,8 @@ cases=(
   "optimise-ga-phase|\$B optimise --group $src/data/groups/chain4.json --algo ga-phase --budget 40s --seed 2 --jobs 2 --out @"
   "optimise-cmaes|\$B optimise --group $src/data/groups/chain4.json --algo cmaes --budget 30s --seed 3 --jobs 2 --out @"
   "optimise-resume|cp -r @@optimise-sa/. @/ && \$B optimise --group $src/data/groups/chain4.json --algo sa --budget 90s --seed 1 --jobs 1 --resume --out @"
+  "learn|\$B learn --group $src/data/groups/chain4.json --time 90s --seed 1 --out @"
+  "learn-closed|\$B learn --group $src/data/groups/chain4.json --method random --time 60s --seed 2 --set cpg.feedback_pitch=3 --out @"
   "sweep-tiny|\$B sweep --config $src/data/sweeps/tiny.toml --jobs 2 --out @"
   "sweep-gaits|\$B sweep --config $src/data/sweeps/gaits-tiny.toml --jobs 2 --out @"
 )
