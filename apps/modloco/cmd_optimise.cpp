@@ -44,6 +44,8 @@ int run_optimise(const OptimiseOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError("--budget", 0, o.budget, e.what());
   }
+  // before the first evaluation: a budget below one population is spent whole on it (docs/optimisers.md)
+  settings.note = [](const std::string& what) { std::cerr << "modloco: optimise: note: " << what << "\n"; };
   for (const auto& kv : o.options) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw ConfigError("--option", 0, kv, "expected key=value");

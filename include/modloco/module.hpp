@@ -46,6 +46,11 @@ FaceGeometry face_geometry(const ModuleParams& m, Face f);
 /// (the joint side, the wheel sides of the long part)
 int face_at(const ModuleParams& m, Part part, const Vec3& local_point);
 
+/// the face on the box side whose outward normal lies closest to the direction `local_dir` (in the part's frame,
+/// any length), or -1 when that side has no dock or the direction is zero: the face a contact is credited to under
+/// dock.face_rule = "normal", with the contact normal pointing out of the part (docs/model.md, "Docking")
+int face_facing(Part part, const Vec3& local_dir);
+
 /// half extents (m) of a box part
 Vec3 half_extents(const ModuleParams& m, Part part);
 

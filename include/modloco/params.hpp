@@ -30,6 +30,10 @@ struct ModuleParams {
   double wheel_axle_x = -0.005;     ///< axle position along the long part from its centre, + towards the short part (m)
   double wheel_gap = 0.001;         ///< clearance between a wheel and the long part's side (m)
   double wheel_fmax = 0.05;         ///< wheel motor torque limit (N m); seed silent
+  std::string brake = "motor";      ///< how a wheel commanded to 0 holds (docs/model.md, "Holding still"):
+                                    ///< "motor", velocity 0 (creeps on quickstep), or "servo", velocity =
+                                    ///< -brake_gain * (angle turned since the command became 0)
+  double brake_gain = 100;          ///< module.brake "servo": the gain (1/s)
 };
 
 /// the world: ground, arena wall, integrator, contacts, explosion thresholds
@@ -129,7 +133,25 @@ struct DockParams {
   double stop = 0.01;               ///< dock joint stops, both axes (rad); seed: +-0.01
   double fmax = 50;                 ///< dock joint holding torque (N m); seed: 50
   double switch_time = 0.5;         ///< time a docked module spends in mode 1 braking before mode 2 (s)
+  std::string hold = "motor";       ///< how the dock's motor holds (docs/model.md, "Holding still"): "motor",
+                                    ///< velocity 0 (the seed's; on quickstep it creeps to the stops), or
+                                    ///< "servo", velocity = -hold_gain * angle each step
+  double hold_gain = 100;           ///< hold "servo": the gain (1/s)
+  std::string face_rule = "point";  ///< which face a contact is credited to (docs/model.md, "Docking"): "point",
+                                    ///< the box side nearest the mean contact point (as before), or "normal",
+                                    ///< the side whose normal lies closest to the contact normal
 };
+
+/// The first of the holding and docking choices (dock.hold, dock.face_rule, module.brake) that names nothing known,
+/// as (key, message); an empty key when all are known
+inline std::pair<std::string, std::string> hold_choice_problem(const DockParams& d, const ModuleParams& m) {
+  if (d.hold != "motor" && d.hold != "servo") return {"dock.hold", "'" + d.hold + "' is not \"motor\" or \"servo\""};
+  if (d.face_rule != "point" && d.face_rule != "normal")
+    return {"dock.face_rule", "'" + d.face_rule + "' is not \"point\" or \"normal\""};
+  if (m.brake != "motor" && m.brake != "servo")
+    return {"module.brake", "'" + m.brake + "' is not \"motor\" or \"servo\""};
+  return {};
+}
 
 /// the assembly experiment (seed §2.2.2): modules dropped in the arena, wandering for a while
 struct AssemblyParams {

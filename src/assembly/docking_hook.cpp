@@ -30,11 +30,20 @@ const std::vector<int>& DockingHook::on_contacts(Engine& engine, const Scenario&
   todo_.erase(std::unique(todo_.begin(), todo_.end(),
                           [&](const ContactReport& x, const ContactReport& y) { return key(x) == key(y); }),
               todo_.end());
+  const bool by_normal = sc.dock.face_rule == "normal";
   for (const ContactReport& k : todo_) {
     ++stats_.tested;
     const BodyState sa = engine.body(k.m1, static_cast<Part>(k.p1)), sb = engine.body(k.m2, static_cast<Part>(k.p2));
-    const int fa = face_at(sc.module, static_cast<Part>(k.p1), relative(sa.pose, {k.point, {1, 0, 0, 0}}).pos);
-    const int fb = face_at(sc.module, static_cast<Part>(k.p2), relative(sb.pose, {k.point, {1, 0, 0, 0}}).pos);
+    int fa, fb;
+    if (by_normal) {
+      // dock.face_rule "normal": the side each part presents to the other along the contact normal; unlike the
+      // nearest side to the mean point, it does not flip between two sides when the points lie on an edge
+      fa = face_facing(static_cast<Part>(k.p1), rotate(qconj(sa.pose.q), k.normal));
+      fb = face_facing(static_cast<Part>(k.p2), rotate(qconj(sb.pose.q), -1.0 * k.normal));
+    } else {
+      fa = face_at(sc.module, static_cast<Part>(k.p1), relative(sa.pose, {k.point, {1, 0, 0, 0}}).pos);
+      fb = face_at(sc.module, static_cast<Part>(k.p2), relative(sb.pose, {k.point, {1, 0, 0, 0}}).pos);
+    }
     if (fa < 0 || fb < 0 || engine.face_used(k.m1, static_cast<Face>(fa)) ||
         engine.face_used(k.m2, static_cast<Face>(fb)) || directly_docked(engine.docks(), k.m1, k.m2)) {
       ++stats_.refused_face;

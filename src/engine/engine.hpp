@@ -24,6 +24,7 @@ struct ContactReport {
   int m1 = 0, p1 = 0;  ///< first module and its part (Part as int)
   int m2 = 0, p2 = 0;  ///< second module and its part
   Vec3 point{0, 0, 0}; ///< mean position of the pair's contact points (m)
+  Vec3 normal{0, 0, 0};  ///< mean of the pair's contact normals, unit, pointing out of m1's part into m2's
 };
 
 /// one module's actuators for the next step

@@ -433,6 +433,8 @@ void validate(const Scenario& s) {
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
+  if (const auto [key, message] = hold_choice_problem(s.dock, s.module); !key.empty())
+    throw ConfigError(src, 0, key, message);
   if (s.world.engine == "mujoco" && !mujoco_available())
     throw ConfigError(src, 0, "world.engine",
                       "\"mujoco\" is not in this build (CMake option MODLOCO_MUJOCO, Debian package libmujoco-dev)");

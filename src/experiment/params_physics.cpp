@@ -26,6 +26,13 @@ void register_physics_params(ParamRegistry& r) {
         "axle position from the long part's centre, + towards the short part");
   r.add("module.wheel_gap", &S::module, &ModuleParams::wheel_gap, 0, 0.1, "m", "wheel to long part clearance");
   r.add("module.wheel_fmax", &S::module, &ModuleParams::wheel_fmax, 0, 1e3, "N m", "wheel motor torque limit");
+  // added 2026-12 (issue 22): quiet, as the dock keys below
+  r.add("module.brake", &S::module, &ModuleParams::brake, 0, 0, "",
+        "how a wheel commanded to 0 holds: \"motor\" (velocity 0; creeps on quickstep) or \"servo\" "
+        "(velocity = -module.brake_gain * angle turned since)");
+  r.quiet_at_default();
+  r.add("module.brake_gain", &S::module, &ModuleParams::brake_gain, 0, 1e4, "1/s", "gain of module.brake \"servo\"");
+  r.quiet_at_default();
 
   r.add("world.gravity", &S::world, &WorldParams::gravity, 0, 1000, "m/s^2", "gravity along -z");
   r.add("world.step", &S::world, &WorldParams::step, 1e-5, 0.05, "s", "physics time step");
@@ -92,6 +99,17 @@ void register_physics_params(ParamRegistry& r) {
   r.add("dock.stop", &S::dock, &DockParams::stop, 0, 0.5, "rad", "dock joint stops, +-");
   r.add("dock.fmax", &S::dock, &DockParams::fmax, 0, 1e5, "N m", "dock joint holding torque");
   r.add("dock.switch_time", &S::dock, &DockParams::switch_time, 0, 1e4, "s", "time in mode 1 after docking");
+  // added 2026-12 (issue 22): quiet, so that every run at the defaults keeps its dump, hash and bytes
+  r.add("dock.hold", &S::dock, &DockParams::hold, 0, 0, "",
+        "how a dock's motor holds: \"motor\" (velocity 0, the seed's; creeps on quickstep) or \"servo\" "
+        "(velocity = -dock.hold_gain * angle)");
+  r.quiet_at_default();
+  r.add("dock.hold_gain", &S::dock, &DockParams::hold_gain, 0, 1e4, "1/s", "gain of dock.hold \"servo\"");
+  r.quiet_at_default();
+  r.add("dock.face_rule", &S::dock, &DockParams::face_rule, 0, 0, "",
+        "face a contact is credited to: \"point\" (the side nearest the mean contact point) or \"normal\" "
+        "(the side whose normal is closest to the contact normal)");
+  r.quiet_at_default();
 
   r.add("assembly.modules", &S::assembly, &AssemblyParams::modules, 1, 1000, "", "number of modules");
   r.add("assembly.time", &S::assembly, &AssemblyParams::time, 0, 1e7, "s", "simulated duration");

@@ -384,6 +384,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
                    {"demo", true}};
       settings.meta_json = meta.dump();
       settings.lock_folder = false;  // the demo holds its folder's lock already
+      settings.note = note;  // a budget smaller than one population (docs/optimisers.md, "Budgets")
       const optim::Problem problem = optim::gait_problem(s, *group, encoding);
       optim::RunResult r;
       {

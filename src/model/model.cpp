@@ -44,6 +44,8 @@ const char* effective_step_key(const WorldParams& w) {
 Model compile_model(const Scenario& s) {
   const WorldParams& w = s.world;
   check_choices(w);
+  if (const auto [key, message] = hold_choice_problem(s.dock, s.module); !key.empty())
+    throw std::invalid_argument(key + ": " + message);
   Model m;
   m.scenario = s;
   m.engine = w.engine == "mujoco" ? EngineKind::mujoco : EngineKind::ode;

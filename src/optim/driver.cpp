@@ -272,6 +272,12 @@ class Run {
       std::error_code ec;
       std::filesystem::remove(dir_ / "log.csv", ec);
       write_file_atomic(dir_ / "log.csv", kLogHeader);
+      const double least = static_cast<double>(built_.population) * problem_.sim_seconds;
+      if (settings_.note && settings_.budget_seconds < least)
+        settings_.note("the budget (" + format_duration(settings_.budget_seconds) + ") is less than one population: " +
+                       std::to_string(built_.population) + " evaluations of " + format_duration(problem_.sim_seconds) +
+                       " are evaluated whole first, so the run simulates at least " + format_duration(least) +
+                       " (a budget of " + fmt(least) + " s or more avoids this)");
       initialise();
       record_step(progress);
     }
@@ -612,6 +618,12 @@ RunResult run_optimisation(const Problem& problem, BatchEvaluator& evaluator, co
                            const std::function<void(const Progress&)>& progress) {
   Run run(problem, evaluator, settings, out_dir);
   return run.go(resume, progress);
+}
+
+double minimum_budget(const Problem& problem, const Settings& settings) {
+  validate(problem);
+  const detail::BuiltAlgorithm b = detail::build_algorithm(settings.algo, settings.options, settings.seed, problem);
+  return static_cast<double>(b.population) * problem.sim_seconds;
 }
 
 double parse_budget(std::string_view text) {

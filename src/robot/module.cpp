@@ -65,6 +65,19 @@ int face_at(const ModuleParams& m, Part part, const Vec3& p) {
   return -1;
 }
 
+int face_facing(Part part, const Vec3& d) {
+  if (part != Part::long_part && part != Part::short_part) return -1;
+  // the box side whose outward normal is closest to d: d's largest component, by its sign
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(d[k]) > std::abs(d[axis])) axis = k;
+  if (!(std::abs(d[axis]) > 0)) return -1;  // no direction (or NaN): no face
+  const int sign = d[axis] > 0 ? +1 : -1;
+  for (int i = 0; i < kFaces; ++i)
+    if (kDefs[i].part == part && kDefs[i].axis == axis && kDefs[i].sign == sign) return i;
+  return -1;
+}
+
 double body_mass(const ModuleParams& m) {
   return m.density * m.width * m.height * (m.long_length + m.short_length);
 }

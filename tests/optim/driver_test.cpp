@@ -518,3 +518,29 @@ TEST(OptimDriver, ProgressFigureNamesTheFitnessUnit) {
   }
   fs::remove_all(dir);
 }
+
+// issue 22, item 17: the initial population is evaluated whole, so a budget below it is overshot; the caller is told
+// before the first evaluation, with the least the run will spend, and the run is otherwise unchanged
+TEST(OptimBudget, ABudgetBelowOnePopulationIsNotedWithTheMinimum) {
+  const Problem p = sphere(3);  // 20 simulated seconds an evaluation
+  Settings s = make_settings("cmaes", 30);
+  s.options["population"] = "8";
+  EXPECT_EQ(minimum_budget(p, s), 8 * 20.0);
+  std::vector<std::string> notes;
+  s.note = [&](const std::string& what) { notes.push_back(what); };
+  const fs::path dir = fresh_dir("budget_note");
+  SerialEvaluator ev(p);
+  const RunResult r = run_optimisation(p, ev, s, dir, false);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("at least 2 min 40 s"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("160 s or more"), std::string::npos) << notes[0];
+  EXPECT_EQ(r.sim_seconds, 160.0);  // the population alone, as before: the note changes no file
+  // a budget of one population or more, and a resume, are not noted
+  notes.clear();
+  run_optimisation(p, ev, s, dir, true);
+  fs::remove_all(dir);
+  s.budget_seconds = 160;
+  run_optimisation(p, ev, s, dir, false);
+  EXPECT_TRUE(notes.empty());
+  fs::remove_all(dir);
+}

@@ -102,6 +102,8 @@ struct ModuleBodies {
   dJointID motor = nullptr;             // its two motors
   std::array<dJointID, 2> wheel{};      // hinges long <-> wheel (reference model)
   std::array<double, 2> wheel_cmd{0, 0};  // fast model: commanded wheel speeds (rad/s), driving the wheel contacts
+  std::array<bool, 2> braked{false, false};  // module.brake "servo": the wheel is held at brake_angle
+  std::array<double, 2> brake_angle{0, 0};   // hinge angle when its command became 0 (rad)
   std::array<bool, kFaces> face_used{};
   dJointFeedback motor_feedback{};      // the joint motor's forces of the last step (motor torque sensor)
   std::array<bool, kParts> on_ground{};  // contacts of the last collision pass, for the sensors
@@ -236,7 +238,15 @@ class OdeEngine final : public Engine {
       mb.wheel_cmd = a.wheel;
     } else if (mb.legs) {
       for (int w = 0; w < 2; ++w) {
-        dJointSetHingeParam(mb.wheel[w], dParamVel, a.wheel[w]);
+        double vel = a.wheel[w];
+        if (servo_brakes) {
+          // module.brake "servo": a wheel commanded to 0 runs back to the angle it had when the command became 0
+          const double angle = dJointGetHingeAngle(mb.wheel[w]);
+          if (vel != 0) mb.braked[w] = false;
+          else if (!mb.braked[w]) mb.braked[w] = true, mb.brake_angle[w] = angle;
+          else vel = -mp.brake_gain * std::remainder(angle - mb.brake_angle[w], 2 * kPi);
+        }
+        dJointSetHingeParam(mb.wheel[w], dParamVel, vel);
         dJointSetHingeParam(mb.wheel[w], dParamFMax, mp.wheel_fmax);
       }
     }
@@ -250,6 +260,7 @@ class OdeEngine final : public Engine {
   double wheel_command(int m, int wheel) const override {
     const ModuleBodies& mb = *mods.at(m);
     if (!mb.legs) return 0.0;
+    if (!driven && servo_brakes && mb.braked.at(wheel)) return 0.0;  // the command; the servo's speed is the brake's
     return driven ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
   }
 
@@ -268,6 +279,7 @@ class OdeEngine final : public Engine {
   const std::vector<std::pair<int, int>>& touching() const override { return touching_; }
 
   void integrate() override {
+    if (servo_docks) hold_docks();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
     if (model.solver == Solver::step) {
@@ -354,6 +366,18 @@ class OdeEngine final : public Engine {
     add_dock(d, 0.5 * (c1 + c2));
     for (int i = 0; i < kParts; ++i)
       if (B.body[i]) set_pose(B.body[i], saved[i].pose);
+  }
+
+  // dock.hold "servo": each dock's motor runs back towards the dock's zero angles, velocity = -gain * angle, on both
+  // axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error every step
+  // and the angle it integrates is never corrected until the stop (docs/model.md, "Holding still").
+  void hold_docks() {
+    const double k = sc.dock.hold_gain;
+    for (std::size_t i = 0; i + 1 < dock_joints.size(); i += 2) {
+      dJointID j = dock_joints[i], hold = dock_joints[i + 1];
+      dJointSetAMotorParam(hold, dParamVel, -k * dJointGetUniversalAngle1(j));
+      dJointSetAMotorParam(hold, dParamVel2, -k * dJointGetUniversalAngle2(j));
+    }
   }
 
   const std::vector<Dock>& docks() const override { return docks_; }
@@ -446,6 +470,8 @@ class OdeEngine final : public Engine {
   const Scenario& sc = model.scenario;
   const bool fast = model.fast;
   const bool driven = model.driven;  // fast model without wheel bodies: driven wheel contacts
+  const bool servo_docks = sc.dock.hold == "servo";  // dock.hold
+  const bool servo_brakes = sc.module.brake == "servo";  // module.brake
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
@@ -737,7 +763,7 @@ class OdeEngine final : public Engine {
       rim = mb.wheel_cmd[wt->part == Part::wheel_left ? 0 : 1] * sc.module.wheel_radius;
       if (wt != t1) rim = -rim;  // the surface speed is body 1's relative to body 2
     }
-    Vec3 mean{0, 0, 0};
+    Vec3 mean{0, 0, 0}, normal_sum{0, 0, 0};
     for (int i = 0; i < n; ++i) {
       dContact& c = contact_buf[i];
       stats.max_depth = std::max(stats.max_depth, static_cast<double>(c.geom.depth));
@@ -758,13 +784,18 @@ class OdeEngine final : public Engine {
       dJointID j = dJointCreateContact(world, contacts_group, &c);
       dJointAttach(j, b1, b2);
       mean = mean + v3(c.geom.pos);
+      normal_sum = normal_sum + v3(c.geom.normal);
     }
     if (env || wheel) return;
     touching_.emplace_back(std::min(t1->module, t2->module), std::max(t1->module, t2->module));
     ContactReport k{t1->module, static_cast<int>(t1->part), t2->module, static_cast<int>(t2->part), (1.0 / n) * mean};
+    // ODE's contact normal points into o1: out of o1's part it is the opposite
+    const double len = norm(normal_sum);
+    k.normal = len > 0 ? (-1.0 / len) * normal_sum : normal_sum;
     if (k.m1 > k.m2) {
       std::swap(k.m1, k.m2);
       std::swap(k.p1, k.p2);
+      k.normal = -1.0 * k.normal;
     }
     reports.push_back(k);
   }

@@ -1,0 +1,102 @@
+// Holding still on quickstep (issue 22, items 1, 2 and 4): a loaded dock (dock.hold), a braked module
+// (module.brake) and the face a contact at a box's edge is credited to (dock.face_rule). Each new rule is a key
+// whose default keeps the old behaviour; the tests show the old behaviour's fault and the new rule's fix.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "modloco/world.hpp"
+
+using namespace modloco;
+
+namespace {
+
+Scenario quiet() {
+  Scenario s;
+  s.wander.increment = 0;
+  s.wander.reverse_probability = 0;
+  return s;
+}
+
+double rotation_angle(const Quat& q) {
+  const double s = std::sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  return 2 * std::atan2(s, std::abs(q[0]));
+}
+
+// bench/hold_probe.cpp's dock scene: module 0 pinned, module 1 docked long_rear to long_rear and carried by the
+// dock alone under gravity along (0, 1, 1)/sqrt 2 (about 7 mN m on the dock); its deflection after `time` (rad)
+double dock_deflection(const Scenario& s, double time) {
+  World w(s);
+  w.add_module(0, 0, 0, false, Mode::external);
+  w.add_module(-0.1, 0, 0, false, Mode::external);
+  w.attach(0, Face::long_rear, 1, Face::long_rear);
+  w.pin(0);
+  for (int m = 0; m < 2; ++m) w.set_passive(m, false);
+  const double c = 9.81 / std::sqrt(2.0);
+  w.set_gravity({0, c, c});
+  const Quat rel0 = w.docks().at(0).rel.q;
+  w.advance_to(time);
+  EXPECT_FALSE(w.exploded()) << w.explosion();
+  const Quat qa = w.body(0, Part::long_part).pose.q, qb = w.body(1, Part::long_part).pose.q;
+  return rotation_angle(qmul(qmul(qconj(qa), qb), qconj(rel0)));
+}
+
+}  // namespace
+
+// the seed's holding motor (velocity 0) on quickstep lets a few mN m bend the dock to its 0.01 rad stop within
+// seconds; the servo holds it near zero
+TEST(Hold, DockServoHoldsALoadedDockOnQuickstep) {
+  Scenario s = quiet();
+  ASSERT_EQ(s.world.solver, "quickstep");
+  const double motor = dock_deflection(s, 3.0);
+  s.dock.hold = "servo";
+  const double servo = dock_deflection(s, 3.0);
+  RecordProperty("motor_rad", std::to_string(motor));
+  RecordProperty("servo_rad", std::to_string(servo));
+  EXPECT_GT(motor, 0.5 * s.dock.stop) << "the old motor held: the fault this key fixes is gone";
+  EXPECT_LT(servo, 1e-3);
+}
+
+namespace {
+
+// Two legless modules nose to nose along x, module 1 raised by `raise` and pitched by `pitch` (rad, about y through
+// its short part's front-bottom edge) so that only that edge of its short part touches module 0's short_front face,
+// `gap` (m, negative: overlap) from it. Returns the world after its first step, in which the contact is tested.
+std::unique_ptr<World> edge_scene(const Scenario& s, double raise, double pitch, double gap) {
+  World base(s);
+  base.add_module(0, 0, 0, false, Mode::external);
+  base.add_module(0.08, 0, kPi, false, Mode::external);  // short_front faces touch at x = 0.04
+  WorldState st = base.state();
+  // the edge of module 1's short part nearest module 0: x = 0.04, z = 0 (its bottom)
+  const Vec3 pivot{0.04, 0, 0};
+  const Quat q = qaxis({0, 1, 0}, pitch);
+  const Vec3 shift = Vec3{-gap, 0, raise} + pivot - rotate(q, pivot);
+  for (int p = 0; p < 2; ++p) {
+    Pose& pose = st.modules[1].bodies[p].pose;
+    pose = {shift + rotate(q, pose.pos), qmul(q, pose.q)};
+  }
+  auto w = std::make_unique<World>(s, st);
+  w->step();
+  return w;
+}
+
+}  // namespace
+
+// A contact along one box's edge: every contact point lies on the edge between module 1's short_front and its
+// short_bottom, and the side nearest the mean point is decided by the last bits of the pose. The faces pass all
+// three tests (d, l within tolerance, normals 2.3 degrees from opposed), so under "normal" the two short_fronts dock.
+TEST(Hold, FaceByNormalDocksAnEdgeContactThePointRuleCreditsToTheNextSide) {
+  Scenario s = quiet();
+  const double raise = 0.003, pitch = 0.04, gap = -1e-4;
+  auto point = edge_scene(s, raise, pitch, gap);
+  s.dock.face_rule = "normal";
+  auto normal = edge_scene(s, raise, pitch, gap);
+  ASSERT_EQ(normal->docks().size(), 1u) << "refused_face " << normal->docking_stats().refused_face << ", d "
+                                        << normal->docking_stats().refused_d << ", l "
+                                        << normal->docking_stats().refused_l << ", delta "
+                                        << normal->docking_stats().refused_delta;
+  EXPECT_EQ(normal->docks()[0].a.face, Face::short_front);
+  EXPECT_EQ(normal->docks()[0].b.face, Face::short_front);
+  EXPECT_EQ(point->docks().size(), 0u) << "the point rule docked: this pose no longer shows the fault";
+  EXPECT_GT(point->docking_stats().refused_face, 0u);
+}
