@@ -9,7 +9,8 @@
 //       recorded when the dock formed) at a few times, its largest value and its mean rate over the last half.
 //   modloco_hold_probe --brake 1 [--time T] [--set key=value ...]
 //       one module on its wheels, mode 2 with both wheels commanded to 0 (braked), from rest on the ground after
-//       a 1 s settle; reports how far its long part moved and turned, and how far its wheels turned.
+//       a 1 s settle; reports how far its long part moved and turned (all of its rotation, and its heading alone), and
+//       how far its wheels turned.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -105,10 +106,13 @@ json brake_run(const Scenario& s, double time) {
   const BodyState l1 = w.body(0, Part::long_part);
   const Quat wl1 = mul(conj(l1.pose.q), w.body(0, Part::wheel_left).pose.q);
   const Vec3 dp = l1.pose.pos - l0.pose.pos;
+  const Vec3 h0 = rotate(l0.pose.q, {1, 0, 0}), h1 = rotate(l1.pose.q, {1, 0, 0});
+  const double heading = std::remainder(std::atan2(h1[1], h1[0]) - std::atan2(h0[1], h0[0]), 2 * kPi);
   return {{"probe", "brake"},
           {"time", time},
           {"moved_m", std::hypot(dp[0], dp[1])},
           {"turned_rad", norm(rotvec(mul(l1.pose.q, conj(l0.pose.q))))},
+          {"heading_rad", std::abs(heading)},
           {"wheel_turned_rad", norm(rotvec(mul(wl1, conj(wl0))))},
           {"exploded", w.exploded()}};
 }

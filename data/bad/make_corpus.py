@@ -110,6 +110,8 @@ with open(os.path.join(here, "best-array.json"), "w") as f:
     f.write("[0.5, 0.5]\n")
 with open(os.path.join(here, "best-overflow.json"), "w") as f:
     f.write(json.dumps(best | {"genes": [0.5] * 23}, sort_keys=True).replace("0.5]", "0.5, 1e999]", 1) + "\n")
+with open(os.path.join(here, "best-duplicate-key.json"), "w") as f:  # a valid best.json but for "fitness" twice
+    f.write(json.dumps(best, sort_keys=True).replace('"fitness": 0.0', '"fitness": 0.0, "fitness": 9.0', 1) + "\n")
 
 # resumable optimisation folders with one field of the checkpoint's best damaged (the archive and its check are
 # left alone): made from opt-run, the folder of `modloco optimise --group data/groups/chain4.json --algo random

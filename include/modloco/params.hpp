@@ -30,10 +30,11 @@ struct ModuleParams {
   double wheel_axle_x = -0.005;     ///< axle position along the long part from its centre, + towards the short part (m)
   double wheel_gap = 0.001;         ///< clearance between a wheel and the long part's side (m)
   double wheel_fmax = 0.05;         ///< wheel motor torque limit (N m); seed silent
-  std::string brake = "motor";      ///< how a wheel commanded to 0 holds (docs/model.md, "Holding still"):
-                                    ///< "motor", velocity 0 (creeps on quickstep), or "servo", velocity =
-                                    ///< -brake_gain * (angle turned since the command became 0)
-  double brake_gain = 100;          ///< module.brake "servo": the gain (1/s)
+  std::string brake = "motor";      ///< how a module whose wheels are both commanded to 0 holds (docs/model.md,
+                                    ///< "Holding still"): "motor", wheel velocity 0 (on quickstep the module
+                                    ///< creeps), or "servo": the wheels and the module's ground contacts run back
+                                    ///< to where they were when the brake began
+  double brake_erp = 0.5;           ///< module.brake "servo": share of the error corrected per step (1)
 };
 
 /// the world: ground, arena wall, integrator, contacts, explosion thresholds
@@ -135,8 +136,8 @@ struct DockParams {
   double switch_time = 0.5;         ///< time a docked module spends in mode 1 braking before mode 2 (s)
   std::string hold = "motor";       ///< how the dock's motor holds (docs/model.md, "Holding still"): "motor",
                                     ///< velocity 0 (the seed's; on quickstep it creeps to the stops), or
-                                    ///< "servo", velocity = -hold_gain * angle each step
-  double hold_gain = 100;           ///< hold "servo": the gain (1/s)
+                                    ///< "servo", velocity = -hold_erp * angle / step each step
+  double hold_erp = 0.5;            ///< hold "servo": share of the angle corrected per step (1)
   std::string face_rule = "point";  ///< which face a contact is credited to (docs/model.md, "Docking"): "point",
                                     ///< the box side nearest the mean contact point (as before), or "normal",
                                     ///< the side whose normal lies closest to the contact normal

@@ -94,7 +94,10 @@ void store(Scenario& s, const detail::ParamDesc& d, const detail::Value& v, cons
     if (x < p.min || x > p.max) bad("value " + detail::format_double(x) + " out of range");
   } else if (p.type == "integer") {
     const auto x = std::get<std::int64_t>(v);
-    if (static_cast<double>(x) < p.min || static_cast<double>(x) > p.max)
+    // compared in long double (64-bit mantissa here), where every int64 is exact: as doubles 9200000000000000001
+    // rounded to kMaxSeed and passed assembly.seed's bound
+    const long double lx = static_cast<long double>(x);
+    if (lx < static_cast<long double>(p.min) || lx > static_cast<long double>(p.max))
       bad("value " + std::to_string(x) + " out of range");
   }
   d.set(s, v);

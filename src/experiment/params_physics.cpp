@@ -28,10 +28,12 @@ void register_physics_params(ParamRegistry& r) {
   r.add("module.wheel_fmax", &S::module, &ModuleParams::wheel_fmax, 0, 1e3, "N m", "wheel motor torque limit");
   // added 2026-12 (issue 22): quiet, as the dock keys below
   r.add("module.brake", &S::module, &ModuleParams::brake, 0, 0, "",
-        "how a wheel commanded to 0 holds: \"motor\" (velocity 0; creeps on quickstep) or \"servo\" "
-        "(velocity = -module.brake_gain * angle turned since)");
+        "how a module with both wheels commanded to 0 holds: \"motor\" (wheel velocity 0; on quickstep 3.1 mm "
+        "and 0.054 rad in 60 s) or \"servo\" (wheels and ground contacts run back to where the brake began; "
+        "1.3 um); docs/model.md");
   r.quiet_at_default();
-  r.add("module.brake_gain", &S::module, &ModuleParams::brake_gain, 0, 1e4, "1/s", "gain of module.brake \"servo\"");
+  r.add("module.brake_erp", &S::module, &ModuleParams::brake_erp, 0, 1, "",
+        "module.brake \"servo\": share of the error corrected per step");
   r.quiet_at_default();
 
   r.add("world.gravity", &S::world, &WorldParams::gravity, 0, 1000, "m/s^2", "gravity along -z");
@@ -101,14 +103,15 @@ void register_physics_params(ParamRegistry& r) {
   r.add("dock.switch_time", &S::dock, &DockParams::switch_time, 0, 1e4, "s", "time in mode 1 after docking");
   // added 2026-12 (issue 22): quiet, so that every run at the defaults keeps its dump, hash and bytes
   r.add("dock.hold", &S::dock, &DockParams::hold, 0, 0, "",
-        "how a dock's motor holds: \"motor\" (velocity 0, the seed's; creeps on quickstep) or \"servo\" "
-        "(velocity = -dock.hold_gain * angle)");
+        "how a dock's motor holds: \"motor\" (velocity 0, the seed's; on quickstep 7 mN m bend it to its "
+        "stops in 0.5 s) or \"servo\" (velocity = -dock.hold_erp * angle / step; 1e-4 rad); docs/model.md");
   r.quiet_at_default();
-  r.add("dock.hold_gain", &S::dock, &DockParams::hold_gain, 0, 1e4, "1/s", "gain of dock.hold \"servo\"");
+  r.add("dock.hold_erp", &S::dock, &DockParams::hold_erp, 0, 1, "",
+        "dock.hold \"servo\": share of the angle corrected per step");
   r.quiet_at_default();
   r.add("dock.face_rule", &S::dock, &DockParams::face_rule, 0, 0, "",
-        "face a contact is credited to: \"point\" (the side nearest the mean contact point) or \"normal\" "
-        "(the side whose normal is closest to the contact normal)");
+        "face a contact is credited to: \"point\" (the side nearest the mean contact point; at a box's edge "
+        "the last bits decide) or \"normal\" (the side whose normal is closest to the contact normal)");
   r.quiet_at_default();
 
   r.add("assembly.modules", &S::assembly, &AssemblyParams::modules, 1, 1000, "", "number of modules");

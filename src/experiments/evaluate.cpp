@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "io/json_input.hpp"
 #include "modloco/config.hpp"
 #include "modloco/experiments.hpp"
 #include "modloco/files.hpp"
@@ -48,7 +49,9 @@ EvaluateResult evaluate_saved_gait(const EvaluateSettings& o) {
   }
   nlohmann::json best;
   try {
-    best = nlohmann::json::parse(text);
+    best = detail::parse_json_unique_keys(text);  // a key given twice is refused, as by every other loader
+  } catch (const detail::DuplicateJsonKey& e) {
+    throw ConfigError(o.params, 0, e.field(), "given twice in one object");
   } catch (const std::exception& e) {
     throw ConfigError(o.params, 0, "", std::string("not a best.json: ") + e.what());
   }

@@ -92,7 +92,10 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"d_max = 2\n", "d_max", 1, "did you mean 'dock.d_max_cm'"},
                       BadCase{"[assembly]\nd_max_cm = 2\n", "assembly.d_max_cm", 2, "did you mean 'dock.d_max_cm'"},
                       BadCase{"[assembly]\nmodlues = 2\n", "assembly.modlues", 2, "did you mean 'assembly.modules'"},
-                      BadCase{"[dock\nl_max_cm = 1\n", "", 1, "TOML syntax"}),
+                      BadCase{"[dock\nl_max_cm = 1\n", "", 1, "TOML syntax"},
+                      // above kMaxSeed by one: rounded to a double it equalled the bound and was accepted
+                      BadCase{"[assembly]\nseed = 9200000000000000001\n", "assembly.seed", 2, "out of range"},
+),
     [](const ::testing::TestParamInfo<BadCase>& i) { return "case" + std::to_string(i.index); });
 
 TEST(Config, CrossChecksNameTheKey) {
@@ -117,7 +120,11 @@ TEST(Config, SetParamRefusesBadText) {
 TEST(Config, AdaptRuleAndPhaseGenomeAreCheckedNamingTheKey) {
   for (const auto& [key, bad, good] : {std::tuple{"cpg.adapt_rule", "fast", "phase"},
                                        std::tuple{"locomotion.phase_genome", "ring", "tree"},
-                                       std::tuple{"locomotion.phase_genome", "per_oscillator ", "per_oscillator"}}) {
+                                       std::tuple{"locomotion.phase_genome", "per_oscillator ", "per_oscillator"},
+                                       // issue 22's hold and face rules
+                                       std::tuple{"dock.hold", "glue", "servo"},
+                                       std::tuple{"dock.face_rule", "nearest", "normal"},
+                                       std::tuple{"module.brake", "anchor", "servo"}}) {
     Scenario s;
     set_param(s, key, good, "--set");
     EXPECT_NO_THROW(validate(s)) << key << " = " << good;
@@ -137,7 +144,9 @@ TEST(Config, AdaptRuleAndPhaseGenomeAreCheckedNamingTheKey) {
 TEST(Config, KeysAddedLaterChangeTheHashOnlyAwayFromTheirDefault) {
   const Scenario defaults;
   for (const auto& [key, other] :
-       {std::pair{"cpg.adapt_rule", "phase"}, std::pair{"locomotion.phase_genome", "tree"}}) {
+       {std::pair{"cpg.adapt_rule", "phase"}, std::pair{"locomotion.phase_genome", "tree"},
+        std::pair{"dock.hold", "servo"}, std::pair{"dock.hold_erp", "0.25"}, std::pair{"dock.face_rule", "normal"},
+        std::pair{"module.brake", "servo"}, std::pair{"module.brake_erp", "0.25"}}) {
     Scenario s;
     set_param(s, key, get_param(defaults, key), "--set");
     EXPECT_EQ(config_hash(s), config_hash(defaults)) << key;

@@ -100,3 +100,38 @@ TEST(Hold, FaceByNormalDocksAnEdgeContactThePointRuleCreditsToTheNextSide) {
   EXPECT_EQ(point->docks().size(), 0u) << "the point rule docked: this pose no longer shows the fault";
   EXPECT_GT(point->docking_stats().refused_face, 0u);
 }
+
+namespace {
+
+// one module braked on its wheels (mode 2, both wheels commanded to 0) after a 1 s settle: how far its long part
+// moves (m) and how far its heading turns (rad) in the next `time` seconds
+std::pair<double, double> brake_creep(const Scenario& s, double time) {
+  World w(s);
+  w.add_module(0, 0, 0.3, true, Mode::external);
+  for (int k = 0; k < 2; ++k) w.set_wheel_speed(0, k, 0);
+  w.advance_to(1.0);
+  const Pose a = w.body(0, Part::long_part).pose;
+  w.advance_to(1.0 + time);
+  const Pose b = w.body(0, Part::long_part).pose;
+  EXPECT_FALSE(w.exploded()) << w.explosion();
+  const Vec3 ha = rotate(a.q, {1, 0, 0}), hb = rotate(b.q, {1, 0, 0});
+  const Vec3 d = b.pos - a.pos;
+  return {std::hypot(d[0], d[1]), std::abs(std::remainder(std::atan2(hb[1], hb[0]) - std::atan2(ha[1], ha[0]), 2 * kPi))};
+}
+
+}  // namespace
+
+// a braked module on quickstep slides and turns (the wheel motors and the friction rows are velocity constraints
+// whose errors add up); the brake servo anchors it
+TEST(Hold, BrakeServoKeepsABrakedModuleInPlaceOnQuickstep) {
+  Scenario s = quiet();
+  const auto [moved, turned] = brake_creep(s, 20.0);
+  s.module.brake = "servo";
+  const auto [moved_servo, turned_servo] = brake_creep(s, 20.0);
+  RecordProperty("motor_mm", std::to_string(moved * 1000));
+  RecordProperty("servo_mm", std::to_string(moved_servo * 1000));
+  EXPECT_GT(moved, 3e-4) << "the old brake held: the fault this key fixes is gone";
+  EXPECT_GT(turned, 5e-3);
+  EXPECT_LT(moved_servo, 5e-5);
+  EXPECT_LT(turned_servo, 1e-3);
+}

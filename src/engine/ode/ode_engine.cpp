@@ -102,8 +102,9 @@ struct ModuleBodies {
   dJointID motor = nullptr;             // its two motors
   std::array<dJointID, 2> wheel{};      // hinges long <-> wheel (reference model)
   std::array<double, 2> wheel_cmd{0, 0};  // fast model: commanded wheel speeds (rad/s), driving the wheel contacts
-  std::array<bool, 2> braked{false, false};  // module.brake "servo": the wheel is held at brake_angle
-  std::array<double, 2> brake_angle{0, 0};   // hinge angle when its command became 0 (rad)
+  bool anchored = false;                    // module.brake "servo": braked since `anchor` was taken
+  Pose anchor;                               // the long part's pose when the brake began
+  std::array<double, 2> brake_angle{0, 0};   // the wheel hinges' angles then (rad)
   std::array<bool, kFaces> face_used{};
   dJointFeedback motor_feedback{};      // the joint motor's forces of the last step (motor torque sensor)
   std::array<bool, kParts> on_ground{};  // contacts of the last collision pass, for the sensors
@@ -234,18 +235,24 @@ class OdeEngine final : public Engine {
   void actuate(int m, const Actuation& a) override {
     ModuleBodies& mb = *mods[static_cast<std::size_t>(m)];
     const ModuleParams& mp = sc.module;
+    // module.brake "servo": from the step both wheels are commanded to 0, the module is anchored where it stands (its
+    // long part's pose): its wheels run back to the angles they had then, its ground contacts back to where they were
+    // (anchor_velocity, in collide())
+    const bool brake = servo_brakes && mb.legs && a.wheel[0] == 0 && a.wheel[1] == 0;
+    if (!brake) mb.anchored = false;
+    else if (!mb.anchored) {
+      mb.anchored = true;
+      mb.anchor = body_state(mb.body[0]).pose;
+      for (int w = 0; w < 2 && !driven; ++w) mb.brake_angle[w] = dJointGetHingeAngle(mb.wheel[w]);
+    }
     if (mb.legs && driven) {
       mb.wheel_cmd = a.wheel;
     } else if (mb.legs) {
       for (int w = 0; w < 2; ++w) {
         double vel = a.wheel[w];
-        if (servo_brakes) {
-          // module.brake "servo": a wheel commanded to 0 runs back to the angle it had when the command became 0
-          const double angle = dJointGetHingeAngle(mb.wheel[w]);
-          if (vel != 0) mb.braked[w] = false;
-          else if (!mb.braked[w]) mb.braked[w] = true, mb.brake_angle[w] = angle;
-          else vel = -mp.brake_gain * std::remainder(angle - mb.brake_angle[w], 2 * kPi);
-        }
+        if (brake)
+          vel = -mp.brake_erp / model.step *
+                std::remainder(dJointGetHingeAngle(mb.wheel[w]) - mb.brake_angle[w], 2 * kPi);
         dJointSetHingeParam(mb.wheel[w], dParamVel, vel);
         dJointSetHingeParam(mb.wheel[w], dParamFMax, mp.wheel_fmax);
       }
@@ -260,7 +267,7 @@ class OdeEngine final : public Engine {
   double wheel_command(int m, int wheel) const override {
     const ModuleBodies& mb = *mods.at(m);
     if (!mb.legs) return 0.0;
-    if (!driven && servo_brakes && mb.braked.at(wheel)) return 0.0;  // the command; the servo's speed is the brake's
+    if (!driven && mb.anchored) return 0.0;  // the command; the hinge's speed is the brake servo's
     return driven ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
   }
 
@@ -372,7 +379,7 @@ class OdeEngine final : public Engine {
   // axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error every step
   // and the angle it integrates is never corrected until the stop (docs/model.md, "Holding still").
   void hold_docks() {
-    const double k = sc.dock.hold_gain;
+    const double k = sc.dock.hold_erp / model.step;
     for (std::size_t i = 0; i + 1 < dock_joints.size(); i += 2) {
       dJointID j = dock_joints[i], hold = dock_joints[i + 1];
       dJointSetAMotorParam(hold, dParamVel, -k * dJointGetUniversalAngle1(j));
@@ -763,6 +770,10 @@ class OdeEngine final : public Engine {
       rim = mb.wheel_cmd[wt->part == Part::wheel_left ? 0 : 1] * sc.module.wheel_radius;
       if (wt != t1) rim = -rim;  // the surface speed is body 1's relative to body 2
     }
+    // a braked module's ground contacts under module.brake "servo"; the surface speed is body 1's relative to body 2
+    const GeomTag* mt = t1->module >= 0 ? t1 : t2;
+    const ModuleBodies* anchored = env && mods[mt->module]->anchored ? mods[mt->module].get() : nullptr;
+    const double anchor_sign = mt == t1 ? 1.0 : -1.0;
     Vec3 mean{0, 0, 0}, normal_sum{0, 0, 0};
     for (int i = 0; i < n; ++i) {
       dContact& c = contact_buf[i];
@@ -780,6 +791,18 @@ class OdeEngine final : public Engine {
         c.surface.mode |= dContactMotion1 | dContactMotion2;
         c.surface.motion1 = rim * dot(heading, v3(d1));
         c.surface.motion2 = rim * dot(heading, v3(d2));
+      }
+      if (anchored) {
+        // module.brake "servo": the module's material point at the contact runs back to where it was when the brake
+        // began (friction is a velocity constraint: without this its small errors add up to a slide)
+        const Vec3 p = v3(c.geom.pos);
+        const Vec3 then = compose(anchored->anchor, relative(body_state(anchored->body[0]).pose, {p, {1, 0, 0, 0}})).pos;
+        const Vec3 v = (-sc.module.brake_erp / model.step * anchor_sign) * (p - then);
+        dVector3 d1, d2;
+        dPlaneSpace(c.geom.normal, d1, d2);
+        c.surface.mode |= dContactMotion1 | dContactMotion2;
+        c.surface.motion1 = dot(v, v3(d1));
+        c.surface.motion2 = dot(v, v3(d2));
       }
       dJointID j = dJointCreateContact(world, contacts_group, &c);
       dJointAttach(j, b1, b2);
