@@ -94,8 +94,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"[assembly]\nmodlues = 2\n", "assembly.modlues", 2, "did you mean 'assembly.modules'"},
                       BadCase{"[dock\nl_max_cm = 1\n", "", 1, "TOML syntax"},
                       // above kMaxSeed by one: rounded to a double it equalled the bound and was accepted
-                      BadCase{"[assembly]\nseed = 9200000000000000001\n", "assembly.seed", 2, "out of range"},
-),
+                      BadCase{"[assembly]\nseed = 9200000000000000001\n", "assembly.seed", 2, "out of range"}),
     [](const ::testing::TestParamInfo<BadCase>& i) { return "case" + std::to_string(i.index); });
 
 TEST(Config, CrossChecksNameTheKey) {

@@ -70,7 +70,7 @@ std::unique_ptr<World> edge_scene(const Scenario& s, double raise, double pitch,
   // the edge of module 1's short part nearest module 0: x = 0.04, z = 0 (its bottom)
   const Vec3 pivot{0.04, 0, 0};
   const Quat q = qaxis({0, 1, 0}, pitch);
-  const Vec3 shift = Vec3{-gap, 0, raise} + pivot - rotate(q, pivot);
+  const Vec3 shift = Vec3{gap, 0, raise} + pivot - rotate(q, pivot);
   for (int p = 0; p < 2; ++p) {
     Pose& pose = st.modules[1].bodies[p].pose;
     pose = {shift + rotate(q, pose.pos), qmul(q, pose.q)};
@@ -83,22 +83,30 @@ std::unique_ptr<World> edge_scene(const Scenario& s, double raise, double pitch,
 }  // namespace
 
 // A contact along one box's edge: every contact point lies on the edge between module 1's short_front and its
-// short_bottom, and the side nearest the mean point is decided by the last bits of the pose. The faces pass all
-// three tests (d, l within tolerance, normals 2.3 degrees from opposed), so under "normal" the two short_fronts dock.
-TEST(Hold, FaceByNormalDocksAnEdgeContactThePointRuleCreditsToTheNextSide) {
-  Scenario s = quiet();
-  const double raise = 0.003, pitch = 0.04, gap = -1e-4;
-  auto point = edge_scene(s, raise, pitch, gap);
-  s.dock.face_rule = "normal";
-  auto normal = edge_scene(s, raise, pitch, gap);
-  ASSERT_EQ(normal->docks().size(), 1u) << "refused_face " << normal->docking_stats().refused_face << ", d "
-                                        << normal->docking_stats().refused_d << ", l "
-                                        << normal->docking_stats().refused_l << ", delta "
-                                        << normal->docking_stats().refused_delta;
-  EXPECT_EQ(normal->docks()[0].a.face, Face::short_front);
-  EXPECT_EQ(normal->docks()[0].b.face, Face::short_front);
-  EXPECT_EQ(point->docks().size(), 0u) << "the point rule docked: this pose no longer shows the fault";
-  EXPECT_GT(point->docking_stats().refused_face, 0u);
+// short_bottom (its short part pitched 0.06 rad, the edge touching module 0's short_front 2 mm above module 0's
+// bottom), and the side nearest the mean point is decided by the last bits of the pose: with the overlap changed by
+// tens of micrometres the point rule credits module 1's contact now to short_front (docked), now to short_bottom
+// (refused by d, measured between short_front and short_bottom). The faces pass all three tests (d and l within
+// tolerance, the normals 3.4 degrees from opposed), and under "normal" the two short_fronts dock every time.
+TEST(Hold, FaceByNormalDocksEdgeContactsThePointRuleCreditsToTheNextSide) {
+  int point_docked = 0, point_refused_d = 0;
+  for (double gap : {-5e-5, -1e-4, -2e-4, -4e-4}) {
+    SCOPED_TRACE(gap);
+    Scenario s = quiet();
+    auto point = edge_scene(s, 0.002, 0.06, gap);
+    point_docked += static_cast<int>(point->docks().size());
+    point_refused_d += static_cast<int>(point->docking_stats().refused_d);
+    s.dock.face_rule = "normal";
+    auto normal = edge_scene(s, 0.002, 0.06, gap);
+    const DockingStats& st = normal->docking_stats();
+    ASSERT_EQ(normal->docks().size(), 1u) << "refused_face " << st.refused_face << ", d " << st.refused_d << ", l "
+                                          << st.refused_l << ", delta " << st.refused_delta;
+    EXPECT_EQ(normal->docks()[0].a.face, Face::short_front);
+    EXPECT_EQ(normal->docks()[0].b.face, Face::short_front);
+  }
+  RecordProperty("point_rule_docked_of_4", std::to_string(point_docked));
+  EXPECT_LT(point_docked, 4) << "the point rule docked every pose: these poses no longer show the fault";
+  EXPECT_GT(point_refused_d, 0);
 }
 
 namespace {
