@@ -237,7 +237,7 @@ class OdeEngine final : public Engine {
     const ModuleParams& mp = sc.module;
     // module.brake "servo": from the step both wheels are commanded to 0, the module is anchored where it stands (its
     // long part's pose): its wheels run back to the angles they had then, its ground contacts back to where they were
-    // (anchor_velocity, in collide())
+    // (the contacts' surface velocity, in collide())
     const bool brake = servo_brakes && mb.legs && a.wheel[0] == 0 && a.wheel[1] == 0;
     if (!brake) mb.anchored = false;
     else if (!mb.anchored) {
@@ -375,8 +375,8 @@ class OdeEngine final : public Engine {
       if (B.body[i]) set_pose(B.body[i], saved[i].pose);
   }
 
-  // dock.hold "servo": each dock's motor runs back towards the dock's zero angles, velocity = -gain * angle, on both
-  // axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error every step
+  // dock.hold "servo": each dock's motor runs back towards the dock's zero angles, velocity = -hold_erp * angle /
+  // step, on both axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error every step
   // and the angle it integrates is never corrected until the stop (docs/model.md, "Holding still").
   void hold_docks() {
     const double k = sc.dock.hold_erp / model.step;
