@@ -376,8 +376,8 @@ class OdeEngine final : public Engine {
   }
 
   // dock.hold "servo": each dock's motor runs back towards the dock's zero angles, velocity = -hold_erp * angle /
-  // step, on both axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error every step
-  // and the angle it integrates is never corrected until the stop (docs/model.md, "Holding still").
+  // step, on both axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error
+  // every step and the angle it integrates is never taken back until the stops (docs/model.md, "Holding still").
   void hold_docks() {
     const double k = sc.dock.hold_erp / model.step;
     for (std::size_t i = 0; i + 1 < dock_joints.size(); i += 2) {
