@@ -275,9 +275,10 @@ class Run {
       const double least = static_cast<double>(built_.population) * problem_.sim_seconds;
       if (settings_.note && settings_.budget_seconds < least)
         settings_.note("the budget (" + format_duration(settings_.budget_seconds) + ") is less than one population: " +
-                       std::to_string(built_.population) + " evaluations of " + format_duration(problem_.sim_seconds) +
-                       " are evaluated whole first, so the run simulates at least " + format_duration(least) +
-                       " (a budget of " + fmt(least) + " s or more avoids this)");
+                       "its " + std::to_string(built_.population) + " evaluations come first whatever the budget, " +
+                       "about " + format_duration(least) + " simulated at " + format_duration(problem_.sim_seconds) +
+                       " each (re-runs at finer steps cost more, candidates rejected early less); a budget of " +
+                       fmt(least) + " s or more is spent mostly on the algorithm's own steps");
       initialise();
       record_step(progress);
     }

@@ -532,7 +532,8 @@ TEST(OptimBudget, ABudgetBelowOnePopulationIsNotedWithTheMinimum) {
   SerialEvaluator ev(p);
   const RunResult r = run_optimisation(p, ev, s, dir, false);
   ASSERT_EQ(notes.size(), 1u);
-  EXPECT_NE(notes[0].find("at least 2 min 40 s"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("its 8 evaluations come first"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("about 2 min 40 s"), std::string::npos) << notes[0];
   EXPECT_NE(notes[0].find("160 s or more"), std::string::npos) << notes[0];
   EXPECT_EQ(r.sim_seconds, 160.0);  // the population alone, as before: the note changes no file
   // a budget of one population or more, and a resume, are not noted

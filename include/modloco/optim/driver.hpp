@@ -30,8 +30,8 @@ struct Settings {
                                  ///< false for a caller that already holds it (the demo)
   std::function<void(const std::string&)>
       note;                      ///< told, before a fresh run starts, when the budget is less than the initial
-                                 ///< population costs (that population is evaluated whole: the run will spend
-                                 ///< at least minimum_budget); empty: not told
+                                 ///< population's nominal cost (minimum_budget; that population is evaluated
+                                 ///< whole whatever the budget); empty: not told
 };
 
 /// what the progress callback gets after every step
@@ -75,9 +75,9 @@ RunResult run_optimisation(const Problem& problem, BatchEvaluator& evaluator, co
                            const std::filesystem::path& out_dir, bool resume,
                            const std::function<void(const Progress&)>& progress = {});
 
-/// the simulated seconds the initial population costs (population size x Problem::sim_seconds): the least any
-/// fresh run of these settings spends, whatever its budget (docs/optimisers.md, "Budgets"). Throws
-/// std::invalid_argument for bad settings, as run_optimisation does.
+/// the nominal simulated seconds of the initial population (population size x Problem::sim_seconds), which every
+/// fresh run of these settings evaluates whatever its budget (docs/optimisers.md, "Budgets"; evaluations may cost
+/// more or less than Problem::sim_seconds). Throws std::invalid_argument for bad settings, as run_optimisation does.
 double minimum_budget(const Problem& problem, const Settings& settings);
 
 /// simulated-time budgets: "600s", "90m", "5h", "2d", "1.5h" or bare seconds "600"; returns seconds.
