@@ -102,6 +102,9 @@ struct ModuleBodies {
   dJointID motor = nullptr;             // its two motors
   std::array<dJointID, 2> wheel{};      // hinges long <-> wheel (reference model)
   std::array<double, 2> wheel_cmd{0, 0};  // fast model: commanded wheel speeds (rad/s), driving the wheel contacts
+  bool anchored = false;                    // module.brake "servo": braked since `anchor` was taken
+  Pose anchor;                               // the long part's pose when the brake began
+  std::array<double, 2> brake_angle{0, 0};   // the wheel hinges' angles then (rad)
   std::array<bool, kFaces> face_used{};
   dJointFeedback motor_feedback{};      // the joint motor's forces of the last step (motor torque sensor)
   std::array<bool, kParts> on_ground{};  // contacts of the last collision pass, for the sensors
@@ -232,11 +235,25 @@ class OdeEngine final : public Engine {
   void actuate(int m, const Actuation& a) override {
     ModuleBodies& mb = *mods[static_cast<std::size_t>(m)];
     const ModuleParams& mp = sc.module;
+    // module.brake "servo": from the step both wheels are commanded to 0, the module is anchored where it stands (its
+    // long part's pose): its wheels run back to the angles they had then, its ground contacts back to where they were
+    // (the contacts' surface velocity, in collide())
+    const bool brake = servo_brakes && mb.legs && a.wheel[0] == 0 && a.wheel[1] == 0;
+    if (!brake) mb.anchored = false;
+    else if (!mb.anchored) {
+      mb.anchored = true;
+      mb.anchor = body_state(mb.body[0]).pose;
+      for (int w = 0; w < 2 && !driven; ++w) mb.brake_angle[w] = dJointGetHingeAngle(mb.wheel[w]);
+    }
     if (mb.legs && driven) {
       mb.wheel_cmd = a.wheel;
     } else if (mb.legs) {
       for (int w = 0; w < 2; ++w) {
-        dJointSetHingeParam(mb.wheel[w], dParamVel, a.wheel[w]);
+        double vel = a.wheel[w];
+        if (brake)
+          vel = -mp.brake_erp / model.step *
+                std::remainder(dJointGetHingeAngle(mb.wheel[w]) - mb.brake_angle[w], 2 * kPi);
+        dJointSetHingeParam(mb.wheel[w], dParamVel, vel);
         dJointSetHingeParam(mb.wheel[w], dParamFMax, mp.wheel_fmax);
       }
     }
@@ -250,6 +267,7 @@ class OdeEngine final : public Engine {
   double wheel_command(int m, int wheel) const override {
     const ModuleBodies& mb = *mods.at(m);
     if (!mb.legs) return 0.0;
+    if (!driven && mb.anchored) return 0.0;  // the command; the hinge's speed is the brake servo's
     return driven ? mb.wheel_cmd.at(wheel) : dJointGetHingeParam(mb.wheel.at(wheel), dParamVel);
   }
 
@@ -268,6 +286,7 @@ class OdeEngine final : public Engine {
   const std::vector<std::pair<int, int>>& touching() const override { return touching_; }
 
   void integrate() override {
+    if (servo_docks) hold_docks();
     // quickstep shuffles constraints with ODE's global generator: give each world its own stream
     dRandSetSeed(ode_seed);
     if (model.solver == Solver::step) {
@@ -354,6 +373,18 @@ class OdeEngine final : public Engine {
     add_dock(d, 0.5 * (c1 + c2));
     for (int i = 0; i < kParts; ++i)
       if (B.body[i]) set_pose(B.body[i], saved[i].pose);
+  }
+
+  // dock.hold "servo": each dock's motor runs back towards the dock's zero angles, velocity = -hold_erp * angle /
+  // step, on both axes. The motor alone (velocity 0) has no positional term: quickstep leaves a small velocity error
+  // every step and the angle it integrates is never taken back until the stops (docs/model.md, "Holding still").
+  void hold_docks() {
+    const double k = sc.dock.hold_erp / model.step;
+    for (std::size_t i = 0; i + 1 < dock_joints.size(); i += 2) {
+      dJointID j = dock_joints[i], hold = dock_joints[i + 1];
+      dJointSetAMotorParam(hold, dParamVel, -k * dJointGetUniversalAngle1(j));
+      dJointSetAMotorParam(hold, dParamVel2, -k * dJointGetUniversalAngle2(j));
+    }
   }
 
   const std::vector<Dock>& docks() const override { return docks_; }
@@ -446,6 +477,8 @@ class OdeEngine final : public Engine {
   const Scenario& sc = model.scenario;
   const bool fast = model.fast;
   const bool driven = model.driven;  // fast model without wheel bodies: driven wheel contacts
+  const bool servo_docks = sc.dock.hold == "servo";  // dock.hold
+  const bool servo_brakes = sc.module.brake == "servo";  // module.brake
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
@@ -737,7 +770,11 @@ class OdeEngine final : public Engine {
       rim = mb.wheel_cmd[wt->part == Part::wheel_left ? 0 : 1] * sc.module.wheel_radius;
       if (wt != t1) rim = -rim;  // the surface speed is body 1's relative to body 2
     }
-    Vec3 mean{0, 0, 0};
+    // a braked module's ground contacts under module.brake "servo"; the surface speed is body 1's relative to body 2
+    const GeomTag* mt = t1->module >= 0 ? t1 : t2;
+    const ModuleBodies* anchored = env && mods[mt->module]->anchored ? mods[mt->module].get() : nullptr;
+    const double anchor_sign = mt == t1 ? 1.0 : -1.0;
+    Vec3 mean{0, 0, 0}, normal_sum{0, 0, 0};
     for (int i = 0; i < n; ++i) {
       dContact& c = contact_buf[i];
       stats.max_depth = std::max(stats.max_depth, static_cast<double>(c.geom.depth));
@@ -755,16 +792,33 @@ class OdeEngine final : public Engine {
         c.surface.motion1 = rim * dot(heading, v3(d1));
         c.surface.motion2 = rim * dot(heading, v3(d2));
       }
+      if (anchored) {
+        // module.brake "servo": the module's material point at the contact runs back to where it was when the brake
+        // began (friction is a velocity constraint: without this its small errors add up to a slide)
+        const Vec3 p = v3(c.geom.pos);
+        const Vec3 then = compose(anchored->anchor, relative(body_state(anchored->body[0]).pose, {p, {1, 0, 0, 0}})).pos;
+        const Vec3 v = (-sc.module.brake_erp / model.step * anchor_sign) * (p - then);
+        dVector3 d1, d2;
+        dPlaneSpace(c.geom.normal, d1, d2);
+        c.surface.mode |= dContactMotion1 | dContactMotion2;
+        c.surface.motion1 = dot(v, v3(d1));
+        c.surface.motion2 = dot(v, v3(d2));
+      }
       dJointID j = dJointCreateContact(world, contacts_group, &c);
       dJointAttach(j, b1, b2);
       mean = mean + v3(c.geom.pos);
+      normal_sum = normal_sum + v3(c.geom.normal);
     }
     if (env || wheel) return;
     touching_.emplace_back(std::min(t1->module, t2->module), std::max(t1->module, t2->module));
     ContactReport k{t1->module, static_cast<int>(t1->part), t2->module, static_cast<int>(t2->part), (1.0 / n) * mean};
+    // ODE's contact normal points into o1: out of o1's part it is the opposite
+    const double len = norm(normal_sum);
+    k.normal = len > 0 ? (-1.0 / len) * normal_sum : normal_sum;
     if (k.m1 > k.m2) {
       std::swap(k.m1, k.m2);
       std::swap(k.p1, k.p2);
+      k.normal = -1.0 * k.normal;
     }
     reports.push_back(k);
   }
