@@ -3,6 +3,7 @@
 #include <ode/ode.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdarg>
 #include <cmath>
 #include <map>
@@ -12,11 +13,15 @@
 #include <tuple>
 
 #include "engine/engine.hpp"
+#include "engine/ode/wall_switch.hpp"
 #include "engine/ode/world_access.hpp"
 
 namespace modloco {
 
 namespace {
+
+// set_walls_always_collided (wall_switch.hpp)
+std::atomic<bool> g_walls_always_collided{false};
 
 void ode_init_once() {
   static std::once_flag once;
@@ -258,8 +263,18 @@ class OdeEngine final : public Engine {
     touching_.clear();
     reports.clear();
     for (auto& mb : mods) mb->on_ground = mb->on_module = {};
-    if (fast) collide_fast();
-    else dSpaceCollide(space, this, &OdeEngine::near_callback);
+    if (fast) {
+      collide_fast();
+    } else {
+      // the wall takes part only when some module is within reach of it: far from it (a group moving 20 m from
+      // the wall, docs/performance.md) its 72 boxes cost a quarter of a step in the hash space and can make no
+      // contact. Disabled geoms are left out of the hash space's pass, and the wall's never move, so they sit
+      // behind every module geom in the space's list: the module pairs are found in the same order either way.
+      const bool far = walls_out_of_reach();
+      if (far) for (dGeomID g : wall) dGeomDisable(g);
+      dSpaceCollide(space, this, &OdeEngine::near_callback);
+      if (far) for (dGeomID g : wall) dGeomEnable(g);
+    }
     if (bumps) dSpaceCollide2(reinterpret_cast<dGeomID>(space), reinterpret_cast<dGeomID>(bumps), this,
                               &OdeEngine::near_callback);
   }
@@ -492,6 +507,24 @@ class OdeEngine final : public Engine {
       set_category(g, kCatWall);
       wall.push_back(g);
     }
+  }
+
+  // true when no module geom's bounding box reaches within kWallReach of the wall's inner faces. Every wall box lies
+  // beyond the plane of its inner face, at world.arena_radius from the centre, so a geom whose every point is closer
+  // to the centre (horizontally) than that touches none of them. A box that is not finite counts as near.
+  static constexpr double kWallReach = 0.5;  // m
+  bool walls_out_of_reach() const {
+    if (wall.empty() || g_walls_always_collided.load(std::memory_order_relaxed)) return false;
+    const double inside = sc.world.arena_radius - kWallReach;
+    for (const auto& mb : mods)
+      for (dGeomID g : mb->geom) {
+        if (!g) continue;
+        dReal b[6];
+        dGeomGetAABB(g, b);
+        const double x = std::max(std::abs(b[0]), std::abs(b[1])), y = std::max(std::abs(b[2]), std::abs(b[3]));
+        if (!(std::hypot(x, y) < inside)) return false;
+      }
+    return true;
   }
 
   double rest_height(bool legs) const { return legs ? sc.module.wheel_radius : sc.module.height / 2; }
@@ -847,4 +880,5 @@ dWorldID WorldAccess::ode_world(World& w) { return ode(w).ode_world(); }
 dSpaceID WorldAccess::ode_space(World& w) { return ode(w).ode_space(); }
 dSpaceID WorldAccess::env_space(World& w) { return ode(w).ode_env_space(); }
 double WorldAccess::wheel_surface_speed(World& w, dGeomID g) { return ode(w).wheel_surface_speed(g); }
+void set_walls_always_collided(bool on) { g_walls_always_collided.store(on); }
 }  // namespace modloco::detail
