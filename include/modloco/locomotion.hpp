@@ -108,6 +108,9 @@ struct Evaluation {
   /// the finer-step re-runs that ran, at step/2, step/4, ...; they stop at the first whose distance differs from
   /// `distance` by more than half_step_tolerance
   std::vector<FinerRun> finer_runs;
+  /// the finer-step re-runs were due (an accepted distance above half_step_min) but left out, because the distance
+  /// did not beat the bar evaluate_genes_for_best was given (locomotion.step_check_policy = "best")
+  bool step_check_skipped = false;
   // what the network pre-test measured (network and phase encodings; -1 when it did not run or not to the end)
   double pretest_peak = -1;    ///< largest |x| of any oscillator over the pre-test's second half (rad)
   double pretest_growth = -1;  ///< largest amplitude A_k / sqrt(E_k) over the pre-test's second half (1)
@@ -135,5 +138,12 @@ Evaluation evaluate_gait(const Scenario& s, const WorldState& group, const Gait&
 /// the same from genes
 Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e, const std::vector<double>& genes,
                           GaitObserver* observer = nullptr);
+
+/// the same, with the finer-step re-runs only for a distance that beats `best` (the best fitness an optimiser had
+/// before this gait's batch): below it they are skipped (Evaluation::step_check_skipped) and the full-step distance
+/// is the fitness. An optimiser with locomotion.step_check_policy = "best" evaluates through this; such a gait
+/// cannot become the run's best, so every best is fully checked. best = -infinity checks as evaluate_genes does.
+Evaluation evaluate_genes_for_best(const Scenario& s, const WorldState& group, Encoding e,
+                                   const std::vector<double>& genes, double best);
 
 }  // namespace modloco

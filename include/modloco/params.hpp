@@ -215,6 +215,10 @@ struct LocomotionParams {
   /// layout of the phase encoding's genome: "seed" (one target per link, 9n - 4 genes), "per_oscillator" (one
   /// phase per oscillator, targets their differences) or "tree" (targets of a spanning tree's links only)
   std::string phase_genome = "seed";
+  /// which evaluations of an optimiser run do the finer-step re-runs: "every" one whose distance passes
+  /// half_step_min, or only the "best": a gait whose full-step distance beats the best fitness the run had before
+  /// the gait's batch (docs/locomotion.md, "Which evaluations re-run"). `modloco evaluate` always checks fully
+  std::string step_check_policy = "every";
 };
 
 /// every parameter of one scenario

@@ -430,6 +430,9 @@ void validate(const Scenario& s) {
       s.locomotion.phase_genome != "tree")
     throw ConfigError(src, 0, "locomotion.phase_genome",
                       "'" + s.locomotion.phase_genome + "' is not \"seed\", \"per_oscillator\" or \"tree\"");
+  if (s.locomotion.step_check_policy != "every" && s.locomotion.step_check_policy != "best")
+    throw ConfigError(src, 0, "locomotion.step_check_policy",
+                      "'" + s.locomotion.step_check_policy + "' is not \"every\" or \"best\"");
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);

@@ -40,6 +40,9 @@ void register_locomotion_params(ParamRegistry& r) {
   r.add("locomotion.phase_genome", &S::locomotion, &L::phase_genome, 0, 0, "",
         "phase encoding's genome: \"seed\", \"per_oscillator\" or \"tree\"");
   r.quiet_at_default();
+  r.add("locomotion.step_check_policy", &S::locomotion, &L::step_check_policy, 0, 0, "",
+        "optimisers re-run at finer steps \"every\" gait or only one that beats the \"best\" so far");
+  r.quiet_at_default();
 }
 
 }  // namespace modloco::detail

@@ -1,6 +1,7 @@
 // Gaits of assembled groups: wiring, the seed's three encodings, and the evaluation with its honesty checks.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -264,8 +265,9 @@ class Drive {
   std::optional<cpg::Network> net_;
 };
 
+// check_above: the finer-step re-runs only for a distance above it (and above half_step_min)
 Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& gait, bool check_steps,
-                    GaitObserver* observer) {
+                    GaitObserver* observer, double check_above = -std::numeric_limits<double>::infinity()) {
   Evaluation ev;
   const LocomotionParams& L = base.locomotion;
   const Scenario s = detail::moving_scenario(base);
@@ -376,6 +378,8 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   char buf[400];
   if (const std::string why = detail::honesty_verdict(ev, L); !why.empty()) {
     reject(why);
+  } else if (check_steps && ev.distance > L.half_step_min && L.step_checks > 0 && !(ev.distance > check_above)) {
+    ev.step_check_skipped = true;  // it cannot become the best: its full-step distance stands
   } else if (check_steps && ev.distance > L.half_step_min) {
     // a physical gait does not depend on the step: re-run at h/2, h/4, ... and compare each with the distance the
     // optimiser sees. Each finer run is compared with the full-step one, not with its neighbour, so a distance
@@ -411,6 +415,13 @@ Evaluation evaluate_genes(const Scenario& s, const WorldState& group, Encoding e
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   return evaluate_gait(s, group, decode(w, e, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin),
                        observer);
+}
+
+Evaluation evaluate_genes_for_best(const Scenario& s, const WorldState& group, Encoding e,
+                                   const std::vector<double>& genes, double best) {
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  return run_once(s, group, decode(w, e, genes, s.locomotion, s.module.joint_limit - s.locomotion.angle_margin), true,
+                  nullptr, best);
 }
 
 }  // namespace modloco

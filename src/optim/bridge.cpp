@@ -65,7 +65,8 @@ std::vector<double> Ledger::evaluate(const std::vector<Genes>& xs) {
     if (!dup) batch.push_back(x);
   }
   if (!batch.empty()) {
-    std::vector<Evaluation> res = evaluator_.evaluate(batch);
+    // the best before the batch, the same however many workers share it (fitness_given_best)
+    std::vector<Evaluation> res = evaluator_.evaluate(batch, best_.valid ? best_.eval.fitness : kNoBest);
     if (res.size() != batch.size())
       throw std::runtime_error("optim: the evaluator returned " + std::to_string(res.size()) +
                                " results for " + std::to_string(batch.size()) + " candidates");

@@ -81,6 +81,16 @@ Problem gait_problem(const Scenario& s, const WorldState& group, Encoding e) {
     r.sim_seconds = ev.sim_seconds;
     return r;
   };
+  if (s.locomotion.step_check_policy == "best")
+    // the finer-step re-runs only for a gait that would beat the run's best so far (docs/locomotion.md)
+    p.fitness_given_best = [s, group, e](const Genes& genes, double best) {
+      const modloco::Evaluation ev = evaluate_genes_for_best(s, group, e, genes, best);
+      Evaluation r;
+      r.fitness = ev.fitness;
+      r.info = ev.rejected ? ev.reason : "";
+      r.sim_seconds = ev.sim_seconds;
+      return r;
+    };
   return p;
 }
 

@@ -16,7 +16,8 @@ namespace modloco::optim {
 
 namespace {
 
-// task input: u64 context length, context, doubles. output: f64 fitness, f64 sim_seconds, info
+// task input: u64 context length, context, doubles (the genes, then the batch's best when the problem has
+// fitness_given_best). output: f64 fitness, f64 sim_seconds, info
 std::string task_prefix(const std::string& context) {
   const std::uint64_t n = context.size();
   std::string m(sizeof n, '\0');
@@ -57,11 +58,17 @@ bool decode_evaluation(const std::string& out, Evaluation& e) {
   return true;
 }
 
-std::string evaluate_task(const Problem& p, const Genes& x) {
+// the genes are followed by the batch's best fitness when the problem has fitness_given_best
+std::string evaluate_task(const Problem& p, Genes x) {
+  double best = kNoBest;
+  if (p.fitness_given_best && !x.empty()) {
+    best = x.back();
+    x.pop_back();
+  }
   if (x.size() != p.dimension())
     throw std::runtime_error("optim: a candidate of " + std::to_string(x.size()) + " genes for a problem of " +
                              std::to_string(p.dimension()));
-  return encode_evaluation(p.fitness(x));
+  return encode_evaluation(evaluate_candidate(p, x, best));
 }
 
 volatile sig_atomic_t g_signal = 0;
@@ -122,7 +129,7 @@ unsigned MpiEvaluator::concurrency() const {
   return static_cast<unsigned>(impl_->local->capacity() + impl_->remote->capacity());
 }
 
-std::vector<Evaluation> MpiEvaluator::evaluate(const std::vector<Genes>& candidates) {
+std::vector<Evaluation> MpiEvaluator::evaluate(const std::vector<Genes>& candidates, double best) {
   Impl& m = *impl_;
   const std::size_t n = candidates.size();
   ++m.batches;
@@ -135,6 +142,7 @@ std::vector<Evaluation> MpiEvaluator::evaluate(const std::vector<Genes>& candida
                                   std::to_string(m.problem.dimension()));
     std::string in = m.prefix;
     in.append(reinterpret_cast<const char*>(candidates[i].data()), candidates[i].size() * sizeof(double));
+    if (m.problem.fitness_given_best) in.append(reinterpret_cast<const char*>(&best), sizeof best);
     tasks.push_back({i, std::move(in)});
   }
   std::vector<Evaluation> out(n);

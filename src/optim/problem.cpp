@@ -82,7 +82,11 @@ SerialEvaluator::SerialEvaluator(Problem problem) : problem_(std::move(problem))
   validate(problem_);
 }
 
-std::vector<Evaluation> SerialEvaluator::evaluate(const std::vector<Genes>& candidates) {
+Evaluation evaluate_candidate(const Problem& p, const Genes& x, double best) {
+  return p.fitness_given_best ? p.fitness_given_best(x, best) : p.fitness(x);
+}
+
+std::vector<Evaluation> SerialEvaluator::evaluate(const std::vector<Genes>& candidates, double best) {
   std::vector<Evaluation> out;
   out.reserve(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i) {
@@ -92,7 +96,7 @@ std::vector<Evaluation> SerialEvaluator::evaluate(const std::vector<Genes>& cand
                                   std::to_string(problem_.dimension()));
     Evaluation e;
     try {
-      e = problem_.fitness(candidates[i]);
+      e = evaluate_candidate(problem_, candidates[i], best);
     } catch (const std::exception& ex) {
       throw std::runtime_error("optim: evaluating " + detail::candidate_name(i, candidates.size()) +
                                " failed: " + ex.what());

@@ -1,6 +1,7 @@
 // Evaluation in local worker processes (modloco/parallel.hpp's ProcessPool): a candidate travels as its genes'
-// raw doubles, an evaluation comes back as the fitness and cost as raw doubles followed by the info text, so a
-// value computed in a worker is the very double a serial evaluation gives.
+// raw doubles (followed by the batch's best fitness when the problem has fitness_given_best), an evaluation comes
+// back as the fitness and cost as raw doubles followed by the info text, so a value computed in a worker is the
+// very double a serial evaluation gives.
 #include <cstring>
 #include <optional>
 #include <stdexcept>
@@ -17,7 +18,12 @@ namespace {
 std::string evaluate_request(const Problem& problem, const std::string& request) {
   Genes x(request.size() / sizeof(double));
   if (!x.empty()) std::memcpy(x.data(), request.data(), x.size() * sizeof(double));
-  const Evaluation e = problem.fitness(x);
+  double best = kNoBest;
+  if (problem.fitness_given_best && !x.empty()) {
+    best = x.back();
+    x.pop_back();
+  }
+  const Evaluation e = evaluate_candidate(problem, x, best);
   std::string reply(2 * sizeof(double), '\0');
   std::memcpy(reply.data(), &e.fitness, sizeof(double));
   std::memcpy(reply.data() + sizeof(double), &e.sim_seconds, sizeof(double));
@@ -50,7 +56,7 @@ std::vector<int> ProcessEvaluator::worker_pids() const {
   return impl_->pool->pids();
 }
 
-std::vector<Evaluation> ProcessEvaluator::evaluate(const std::vector<Genes>& candidates) {
+std::vector<Evaluation> ProcessEvaluator::evaluate(const std::vector<Genes>& candidates, double best) {
   Impl& m = *impl_;
   if (m.pool->broken())
     throw std::runtime_error("optim: this process evaluator lost a worker and cannot be used again");
@@ -62,6 +68,7 @@ std::vector<Evaluation> ProcessEvaluator::evaluate(const std::vector<Genes>& can
                                   std::to_string(candidates[i].size()) + " genes, the problem has " +
                                   std::to_string(m.problem.dimension()));
     requests[i].assign(reinterpret_cast<const char*>(candidates[i].data()), candidates[i].size() * sizeof(double));
+    if (m.problem.fitness_given_best) requests[i].append(reinterpret_cast<const char*>(&best), sizeof best);
   }
   std::vector<Evaluation> out(n);
   const std::string error = m.pool->run(

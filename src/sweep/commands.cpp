@@ -102,12 +102,16 @@ json optimise_result(const Scenario& s, const json& in) {
   // count what the evaluations said, as they happen (the evaluator runs in this process)
   auto rejected = std::make_shared<std::map<std::string, std::uint64_t>>();
   auto evaluated = std::make_shared<std::uint64_t>(0);
-  problem.fitness = [f = problem.fitness, rejected, evaluated](const optim::Genes& g) {
-    optim::Evaluation ev = f(g);
+  auto count = [rejected, evaluated](optim::Evaluation ev) {
     ++*evaluated;
     if (!ev.info.empty()) ++(*rejected)[reason_category(ev.info)];
     return ev;
   };
+  problem.fitness = [f = problem.fitness, count](const optim::Genes& g) { return count(f(g)); };
+  if (problem.fitness_given_best)
+    problem.fitness_given_best = [f = problem.fitness_given_best, count](const optim::Genes& g, double best) {
+      return count(f(g, best));
+    };
   optim::Settings st;
   st.algo = algo;
   st.seed = std::stoull(p.at("optimise.seed").get<std::string>());

@@ -4,6 +4,7 @@
 /// this process or in worker processes. Nothing here knows about physics or pagmo.
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -40,12 +41,25 @@ struct Problem {
   double sim_seconds = 0;  ///< simulated seconds one evaluation costs, for budgets (s); > 0
   /// the fitness; called only with genes inside [lower, upper]
   std::function<Evaluation(const Genes&)> fitness;
+  /// optional: the fitness of a candidate when the best fitness the run found before the candidate's batch is
+  /// `best` (-infinity before the first result). For a problem with a costly check that matters only for a
+  /// candidate that could become the best: the gait problem with locomotion.step_check_policy = "best" skips
+  /// the finer-step re-runs of a gait that does not beat `best`. Must be pure in (genes, best), and a candidate
+  /// that beats `best` must get what `fitness` gives it. When set, every evaluator calls this instead of `fitness`
+  /// (the batch's `best` travels with each candidate), so results do not depend on how many workers there are.
+  std::function<Evaluation(const Genes&, double best)> fitness_given_best;
 
   std::size_t dimension() const { return lower.size(); }
 };
 
 /// throw std::invalid_argument naming the first thing wrong with `p` (bounds, blocks, cost, missing fitness)
 void validate(const Problem& p);
+
+/// p.fitness_given_best(x, best) when the problem has one, else p.fitness(x)
+Evaluation evaluate_candidate(const Problem& p, const Genes& x, double best);
+
+/// the `best` of a batch before any result: every candidate is checked in full
+inline constexpr double kNoBest = -std::numeric_limits<double>::infinity();
 
 /// scores a batch of candidates of one problem. Implementations: in this process (SerialEvaluator), in forked
 /// worker processes (ProcessEvaluator), on MPI ranks (MpiEvaluator).
@@ -54,8 +68,11 @@ class BatchEvaluator {
   virtual ~BatchEvaluator() = default;
   /// evaluate every candidate; results in the order of `candidates`. Every result has a finite fitness and
   /// its sim_seconds filled in. Throws std::runtime_error naming the candidate when one cannot be evaluated
-  /// (the fitness threw, returned a non-finite value, or the worker running it died).
-  virtual std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) = 0;
+  /// (the fitness threw, returned a non-finite value, or the worker running it died). `best`: the run's best
+  /// fitness before this batch, for a problem with fitness_given_best (ignored by any other)
+  virtual std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates, double best) = 0;
+  /// the same before any result (best = kNoBest)
+  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) { return evaluate(candidates, kNoBest); }
   /// how many candidates are evaluated at the same time (1 for serial)
   virtual unsigned concurrency() const = 0;
 };
@@ -65,7 +82,8 @@ class SerialEvaluator final : public BatchEvaluator {
  public:
   /// `problem` is copied; validate(problem) is checked
   explicit SerialEvaluator(Problem problem);
-  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) override;
+  using BatchEvaluator::evaluate;
+  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates, double best) override;
   unsigned concurrency() const override { return 1; }
 
  private:
@@ -84,7 +102,8 @@ class ProcessEvaluator final : public BatchEvaluator {
   ~ProcessEvaluator() override;
   ProcessEvaluator(const ProcessEvaluator&) = delete;
   ProcessEvaluator& operator=(const ProcessEvaluator&) = delete;
-  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) override;
+  using BatchEvaluator::evaluate;
+  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates, double best) override;
   unsigned concurrency() const override;
   /// process ids of the workers (for tests and diagnostics)
   std::vector<int> worker_pids() const;
@@ -124,7 +143,8 @@ class MpiEvaluator final : public BatchEvaluator {
   ~MpiEvaluator() override;
   MpiEvaluator(const MpiEvaluator&) = delete;
   MpiEvaluator& operator=(const MpiEvaluator&) = delete;
-  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates) override;
+  using BatchEvaluator::evaluate;
+  std::vector<Evaluation> evaluate(const std::vector<Genes>& candidates, double best) override;
   unsigned concurrency() const override;
 
  private:
