@@ -1,0 +1,173 @@
+// Honest evaluations per core-hour on ODE, today's way against the cheaper one (docs/performance.md, "Evaluations
+// per core-hour"): the same random genomes (fixed seed) of a reference group, each evaluated twice in one run,
+//  - "old": every module geom collided with the wall's 72 boxes in every step (as before 2026-12-21) and the
+//    finer-step re-runs for every gait whose distance passes locomotion.half_step_min
+//    (locomotion.step_check_policy = "every");
+//  - "new": the wall collided only within reach of a module, and the re-runs only for a gait that beats the best
+//    fitness found before its batch (step_check_policy = "best", batches of --batch genomes in the order drawn).
+// Then the shipped gaits (--gaits FILE...) are appended to the validation sequence as one more batch each. Every
+// row says both verdicts; a row whose verdicts differ is marked, and the full-step distances of the two must be
+// the same double (the wall change may not move a bit). CPU time of this process per evaluation.
+//
+//   ./build/bench/modloco_eval_throughput [--group FILE] [--genomes N] [--batch B] [--seed S]
+//                                         [--encoding harmonic|network] [--gaits FILE...]
+#include <time.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/ode/wall_switch.hpp"
+#include "modloco/config.hpp"
+#include "modloco/files.hpp"
+#include "modloco/locomotion.hpp"
+#include "modloco/optim/gait_problem.hpp"
+#include "modloco/rng.hpp"
+
+using namespace modloco;
+
+namespace {
+
+double cpu_now() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+struct Candidate {
+  std::string name;
+  Scenario s;
+  Encoding e = Encoding::harmonic;
+  std::vector<double> genes;
+  bool batch_start = false;  // a new batch starts here (the bar is the best before it)
+};
+
+struct Outcome {
+  Evaluation ev;
+  double cpu = 0;
+};
+
+// accepted, rejected, or accepted without the finer-step re-runs
+std::string verdict(const Evaluation& ev) {
+  if (ev.rejected) return "rejected (" + ev.reason.substr(0, ev.reason.find(':')) + ")";
+  return ev.step_check_skipped ? "unchecked" : "accepted";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string group_file = std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain4.json";
+  int genomes = 20, batch = 1;
+  std::uint64_t seed = 1;
+  Encoding enc = Encoding::harmonic;
+  std::vector<std::string> gaits;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "eval_throughput: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--group") group_file = next();
+    else if (a == "--genomes") genomes = std::atoi(next().c_str());
+    else if (a == "--batch") batch = std::max(1, std::atoi(next().c_str()));
+    else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
+    else if (a == "--encoding") enc = parse_encoding(next());
+    else if (a == "--gaits") {
+      while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) gaits.push_back(argv[++i]);
+    } else {
+      std::fprintf(stderr, "eval_throughput: unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+
+  const Scenario base;
+  const WorldState group = optim::load_gait_group(group_file, base);
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  std::vector<Candidate> cands;
+  Rng rng(derive_seed(seed, group.modules.size(), "eval_throughput"));
+  for (int k = 0; k < genomes; ++k) {
+    Candidate c;
+    c.name = "random " + std::to_string(k);
+    c.s = base;
+    c.e = enc;
+    c.genes.resize(genome_size(w, enc));
+    for (double& g : c.genes) g = rng.uniform();
+    c.batch_start = k % batch == 0;
+    cands.push_back(std::move(c));
+  }
+  const std::size_t random_count = cands.size();
+  for (const std::string& f : gaits) {
+    const nlohmann::json j = nlohmann::json::parse(read_file(f));
+    Candidate c;
+    c.name = std::filesystem::path(f).filename().string();
+    c.s = base;
+    apply_toml(c.s, j.at("meta").at("config").get<std::string>(), f + " (meta.config)");
+    c.e = parse_encoding(j.at("meta").at("encoding").get<std::string>());
+    c.genes = j.at("genes").get<std::vector<double>>();
+    c.batch_start = true;
+    cands.push_back(std::move(c));
+  }
+
+  // old: the wall in every step, every gait checked
+  detail::set_walls_always_collided(true);
+  std::vector<Outcome> old_runs;
+  for (const Candidate& c : cands) {
+    const double t0 = cpu_now();
+    Outcome o{evaluate_genes(c.s, group, c.e, c.genes), 0};
+    o.cpu = cpu_now() - t0;
+    old_runs.push_back(std::move(o));
+  }
+  // new: the wall within reach only, the re-runs only above the best before the batch
+  detail::set_walls_always_collided(false);
+  std::vector<Outcome> new_runs;
+  double best = -std::numeric_limits<double>::infinity(), bar = best;
+  for (const Candidate& c : cands) {
+    if (c.batch_start) bar = best;
+    const double t0 = cpu_now();
+    Outcome o{evaluate_genes_for_best(c.s, group, c.e, c.genes, bar), 0};
+    o.cpu = cpu_now() - t0;
+    best = std::max(best, o.ev.fitness);
+    new_runs.push_back(std::move(o));
+  }
+
+  std::printf("%-26s %10s %10s %-34s %-34s %8s %8s\n", "gait", "old_m", "new_m", "old_verdict", "new_verdict",
+              "old_cpu", "new_cpu");
+  double cpu_old = 0, cpu_new = 0, sim_old = 0, sim_new = 0;
+  int differ = 0, moved = 0;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    const Evaluation& a = old_runs[i].ev;
+    const Evaluation& b = new_runs[i].ev;
+    const bool same = a.rejected == b.rejected;  // "unchecked" counts as accepted
+    differ += !same;
+    moved += a.distance != b.distance;  // the full-step run must be the same double
+    if (i < random_count) {
+      cpu_old += old_runs[i].cpu;
+      cpu_new += new_runs[i].cpu;
+      sim_old += a.sim_seconds;
+      sim_new += b.sim_seconds;
+    }
+    std::printf("%-26s %10.6f %10.6f %-34s %-34s %8.2f %8.2f%s\n", cands[i].name.c_str(), a.distance, b.distance,
+                verdict(a).c_str(), verdict(b).c_str(), old_runs[i].cpu, new_runs[i].cpu,
+                same ? "" : "  <- verdicts differ");
+  }
+  const double n = static_cast<double>(random_count);
+  std::printf("\n%zu random %s genomes of %s, batches of %d (new: the bar is the best before each batch)\n",
+              random_count, to_string(enc), group_file.c_str(), batch);
+  std::printf("old: %.1f CPU s, %.0f simulated s, %.0f evaluations per core-hour\n", cpu_old, sim_old,
+              3600 * n / cpu_old);
+  std::printf("new: %.1f CPU s, %.0f simulated s, %.0f evaluations per core-hour\n", cpu_new, sim_new,
+              3600 * n / cpu_new);
+  std::printf("ratio new/old evaluations per core-hour: %.2f\n", cpu_old / cpu_new);
+  std::printf("verdicts that differ (all rows): %d of %zu; full-step distances that moved: %d\n", differ, cands.size(),
+              moved);
+  return moved ? 1 : 0;
+}
