@@ -27,3 +27,10 @@ target_compile_definitions(modloco_engine_bench PRIVATE MODLOCO_SOURCE_DIR="${PR
 # how still a loaded dock and a braked module stay, per solver and hold rule (docs/model.md, "Holding still")
 add_executable(modloco_hold_probe hold_probe.cpp)
 target_link_libraries(modloco_hold_probe PRIVATE modloco nlohmann_json::nlohmann_json)
+
+# honest evaluations per core-hour on ODE before and after the wall and step-check changes, with the verdicts of a
+# validation set (docs/performance.md, "Evaluations per core-hour")
+add_executable(modloco_eval_throughput eval_throughput.cpp)
+target_link_libraries(modloco_eval_throughput PRIVATE modloco nlohmann_json::nlohmann_json)
+target_include_directories(modloco_eval_throughput PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(modloco_eval_throughput PRIVATE MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
