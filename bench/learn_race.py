@@ -7,7 +7,9 @@ of the simulated time to an honest 0.5 m and 1 m per 20 s and the best distance,
   bench/learn_race.py report --modloco build/modloco --out runs/learn
 
 `run` skips finished runs and resumes interrupted ones (`--resume`), under `nice -n 10`; each run's CPU time (user +
-sys of the learn process) goes to DIR/cpu_s. `report` reads every log.csv: the time to a distance is the simulated
+sys of the learn process) goes to DIR/cpu_s. `--until R` stops a run (SIGTERM: at its next window boundary, with its
+checkpoint) once an honest window has earned R m / 20 s, to save CPU when only the time to R is wanted; such a run
+is marked done with the time it stopped, and its best distance is a lower bound. `report` reads every log.csv: the time to a distance is the simulated
 time at the end of the first window whose honest reward reaches it; the median is over seeds, a run that never
 reached it counting as longer than its budget. Each best.json is re-scored with `modloco evaluate` (default 20 s,
 finer-step checks included).
@@ -16,15 +18,24 @@ import argparse
 import csv
 import os
 import statistics
+import signal
 import subprocess
 import sys
+import time as clock
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run_one(modloco, out, group, method, seed, time, extra):
+def reached(log, until):
+    """the learning time (s) of the first honest window of log.csv whose reward is at least `until`, or None"""
+    if until is None or not log.exists():
+        return None
+    return first_time(list(csv.DictReader(open(log))), until)
+
+
+def run_one(modloco, out, group, method, seed, time, extra, until=None):
     d = out / f"{group.replace('/', '_')}-{method}-s{seed}"  # study/s3-row1: one folder level, as report reads
     if (d / "done").exists():
         return d
@@ -35,15 +46,28 @@ def run_one(modloco, out, group, method, seed, time, extra):
     log = out / f"{d.name}.stdout"
     with open(log, "w") as f:
         p = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT)
-        _, status, ru = os.wait4(p.pid, 0)  # this child's own CPU time, whatever else runs in parallel
+        stopped = None
+        while True:
+            pid, status, ru = os.wait4(p.pid, os.WNOHANG)  # this child's own CPU time, whatever else runs
+            if pid:
+                break
+            if stopped is None:
+                stopped = reached(d / "log.csv", until)
+                if stopped is not None:
+                    p.send_signal(signal.SIGTERM)  # learn stops at the next window boundary, checkpoint written
+            clock.sleep(2)
     p.returncode = os.waitstatus_to_exitcode(status)
     cpu = ru.ru_utime + ru.ru_stime
     p.stdout, p.stderr = log.read_text(), ""
     prev = float((d / "cpu_s").read_text()) if (d / "cpu_s").exists() else 0.0
     if d.exists():
         (d / "cpu_s").write_text(f"{prev + cpu:.1f}\n")
+    if stopped is None:
+        stopped = reached(d / "log.csv", until)
     if p.returncode == 0:
         (d / "done").write_text(p.stdout)
+    elif stopped is not None:
+        (d / "done").write_text(f"stopped by --until {until}: reached at {stopped:.1f} s\n{p.stdout}")
     else:
         sys.stderr.write(f"{d}: exit {p.returncode}\n{p.stdout}{p.stderr}")
     return d
@@ -117,6 +141,8 @@ def main():
     ap.add_argument("--time", default="30m")
     ap.add_argument("--procs", type=int, default=1)
     ap.add_argument("--extra", default="", help="more learn flags, e.g. '--window 5'")
+    ap.add_argument("--until", type=float, default=None,
+                    help="stop a run once an honest window earns this many m / 20 s (saves CPU)")
     args = ap.parse_args()
     if args.what == "report":
         return report(args)
@@ -124,7 +150,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(g, m, s) for g in args.groups for m in args.methods for s in args.seeds]
     with ThreadPoolExecutor(max_workers=args.procs) as pool:
-        for d in pool.map(lambda j: run_one(args.modloco, out, *j, args.time, args.extra.split()), jobs):
+        for d in pool.map(lambda j: run_one(args.modloco, out, *j, args.time, args.extra.split(), args.until), jobs):
             print(d, flush=True)
 
 

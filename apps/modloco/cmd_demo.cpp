@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "modloco/config.hpp"
 #include "modloco/experiments.hpp"
+#include "modloco/learn.hpp"
 #include "modloco/optim/driver.hpp"
 #include "replay.hpp"
 
@@ -32,7 +33,9 @@ struct DemoOptions {
   // kept as text and set through the parameter table, so range errors name the key; empty: the scenario's
   // value (25 modules, 300 s, seed 1 unless --config or --set say otherwise)
   std::string modules, time, seed;
-  std::string algo = "sa", budget = kDefaultBudget;
+  std::string algo, budget = kDefaultBudget;  // algo empty: sa off-line, random on-line
+  std::string learn = "offline";
+  double window = 10;
   unsigned jobs = 2;
   bool resume = false;
 };
@@ -183,17 +186,27 @@ int run_demo(const DemoOptions& o) {
     throw ConfigError("--budget", 0, o.budget, e.what());
   }
   if (o.jobs < 1) throw ConfigError("--jobs", 0, "0", "at least 1 worker process");
+  if (o.learn != "offline" && o.learn != "online")
+    throw ConfigError("--learn", 0, o.learn, "offline (modloco optimise) or online (modloco learn)");
+  settings.online = o.learn == "online";
+  const std::string algo = !o.algo.empty() ? o.algo : settings.online ? "random" : "sa";
   try {
-    check_algorithm(o.algo, 12);
+    if (settings.online)
+      parse_learn_method(algo);
+    else
+      check_algorithm(algo, 12);
   } catch (const std::invalid_argument& e) {
-    throw ConfigError("--algo", 0, o.algo, e.what());
+    throw ConfigError("--algo", 0, algo, e.what());
   }
+  if (!(o.window > 0 && o.window <= 600))
+    throw ConfigError("--window", 0, std::to_string(o.window), "a time in (0, 600] s");
+  settings.window = o.window;
   if (!viewer_available())
     throw std::runtime_error(
         "the viewer was not built (npm was missing when this program was configured): "
         "install npm and rebuild, then run the demo");
   settings.out = o.out;
-  settings.algo = o.algo;
+  settings.algo = algo;
   settings.budget = o.budget;
   settings.jobs = o.jobs;
   settings.resume = o.resume;
@@ -215,8 +228,9 @@ int run_demo(const DemoOptions& o) {
   if (r.status == DemoResult::Status::interrupted) return kExitFailed;
   if (!r.stop_reason.empty()) std::printf("demo: %s\n", r.stop_reason.c_str());
   if (r.has_best)
-    std::printf("demo: group of %zu modules (%s); %s learned a gait covering %.4f m in %.0f s (%s)\n",
-                r.group.size(), r.group_text.c_str(), o.algo.c_str(), r.best_distance,
+    std::printf("demo: group of %zu modules (%s); %s%s learned a gait covering %.4f m in %.0f s (%s)\n",
+                r.group.size(), r.group_text.c_str(), algo.c_str(), settings.online ? " on-line" : "",
+                r.best_distance,
                 settings.scenario.locomotion.eval_time,
                 r.best_accepted ? "passes every honesty check" : ("rejected: " + r.best_reason).c_str());
   std::printf("demo: %.0f s wall in this process; stages %.0f s CPU in all (timing.json)\n",
@@ -238,8 +252,18 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--modules", o->modules, "number of modules (assembly.modules, default 25)");
   cmd->add_option("--time", o->time, "simulated seconds of assembly (assembly.time, default 300)");
   cmd->add_option("--seed", o->seed, "seed of the assembly (assembly.seed, default 1) and of the optimiser");
-  cmd->add_option("--algo", o->algo, "optimiser (modloco optimise --help lists them)")->capture_default_str();
-  cmd->add_option("--budget", o->budget, "simulated time the optimiser may spend: 600s, 20m, 1h")
+  cmd->add_option("--algo", o->algo,
+                  "optimiser (modloco optimise --help lists them; default sa), or with --learn online the "
+                  "learning method (spsa or random; default random)");
+  cmd->add_option("--learn", o->learn,
+                  "how the gait is learned: offline (modloco optimise, a fresh group per trial) or online "
+                  "(modloco learn, the group never reset; docs/learning.md)")
+      ->capture_default_str();
+  cmd->add_option("--window", o->window, "--learn online: each parameter set is measured over this time (s)")
+      ->capture_default_str();
+  cmd->add_option("--budget", o->budget,
+                  "simulated time the optimiser (or the on-line learning, its finer-step re-runs counted) may "
+                  "spend: 600s, 20m, 1h")
       ->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "worker processes evaluating gaits (results do not depend on it)")
       ->capture_default_str();

@@ -84,7 +84,8 @@ int run_learn(LearnOptions& o) {
               to_string(o.settings.method), group.modules.size(), r.best, o.settings.reward_time,
               static_cast<unsigned long long>(r.windows), optim::format_duration(r.time).c_str(),
               r.finished ? "" : " [interrupted: --resume continues]", r.resumed ? " (resumed)" : "");
-  std::printf("wrote %s/log.csv, best.json, final.json, progress.png, checkpoint\n", o.out.c_str());
+  std::printf("wrote %s/log.csv, best.json, final.json, progress.png, checkpoint%s\n", o.out.c_str(),
+              o.settings.record ? ", trajectory.mlt (modloco view makes its replay.html)" : "");
   return r.finished ? kExitOk : kExitFailed;
 }
 
@@ -120,6 +121,11 @@ void add_learn_command(CLI::App& app, Action& action) {
   cmd->add_option("--perturb-at", o->perturb_at,
                   "simulated learning time after which the world is changed: 600s, 15m (default: at once)")
       ->type_name("DURATION");
+  cmd->add_flag("--budget-counts-checks", ls.budget_counts_checks,
+               "--time counts the finer-step re-runs too, as modloco optimise's --budget does");
+  cmd->add_flag("--record", ls.record,
+                "record the first window, about 8 more over the run and the best one into trajectory.mlt, with "
+                "every window's speed (modloco view DIR)");
   cmd->add_option("--out", o->out, "output folder")->required();
   cmd->add_flag("--resume", o->resume, "continue from the folder's checkpoint");
   cmd->callback([&action, o] { action = [o] { return run_learn(*o); }; });

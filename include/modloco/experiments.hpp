@@ -167,7 +167,11 @@ EvaluateResult evaluate_saved_gait(const EvaluateSettings& settings);
 struct DemoSettings {
   Scenario scenario;          ///< validated
   std::filesystem::path out;  ///< the demo's folder: a fresh one, or one this same demo started (it continues)
-  std::string algo = "sa";    ///< optimiser; check_algorithm it first
+  std::string algo = "sa";    ///< optimiser; check_algorithm it first. On-line: the learning method (spsa, random)
+  /// the gait stage: false, the off-line optimiser (`modloco optimise`); true, on-line learning on the moving group
+  /// (`modloco learn`, docs/learning.md) for the same simulated budget, its finer-step re-runs counted
+  bool online = false;
+  double window = 10;         ///< on-line: each parameter set is measured over this time after its blend (s)
   std::string budget;         ///< the budget as given ("20m"), kept in summary.json
   double budget_seconds = 0;  ///< the same in simulated seconds (s), > 0
   unsigned jobs = 2;          ///< worker processes evaluating gaits (results do not depend on it), >= 1
@@ -193,7 +197,7 @@ struct DemoResult {
   enum class Status {
     complete,          ///< every stage ran (or was reused); summary.json written
     already_complete,  ///< the folder held a finished demo: nothing was done
-    interrupted        ///< SIGINT/SIGTERM during the optimisation; rerun to continue from its checkpoint
+    interrupted        ///< SIGINT/SIGTERM during the optimisation (or learning); rerun to continue from its checkpoint
   };
   Status status = Status::complete;
   std::string stop_reason;     ///< why no gait was learned ("" when one was)

@@ -73,6 +73,14 @@ struct LearnSettings {
   int window_step_checks = 1;
   Perturbation perturb;          ///< the change of the world made once `perturb_at` is reached (none: never)
   double perturb_at = 0;         ///< simulated learning time after which the world is changed (s)
+  /// the budget counts the finer-step re-runs' simulated time too, as the off-line optimisers' budget does (the
+  /// demo's on-line stage); false: the group's own learning time only
+  bool budget_counts_checks = false;
+  /// record windows for a replay (docs/learning.md, "Replay"): the first, every k-th (about kRecordedSamples over
+  /// the budget) and the best so far, as segments of `record_file` in the run's folder
+  bool record = false;
+  std::string record_file = "trajectory.mlt";
+  std::vector<int> record_ids;   ///< the module ids shown in the replay (default 0..n-1); display only
   /// a short check of the values (positive times, steps in (0, 1)); empty when fine, else "field: problem"
   std::string problem() const;
 };
@@ -116,8 +124,9 @@ class MovingGroup {
   /// above locomotion.half_step_min is run again from its start at the step halved 1..`step_checks` times
   /// (max(step_checks, locomotion.step_checks) times when its reward is above `best`), as evaluate_gait does; a
   /// finer distance off by more than locomotion.half_step_tolerance earns 0.
+  /// `watch` (optional) sees the window's full-step run (blend and measurement), not the finer-step re-runs.
   WindowResult run_window(const std::vector<double>& genes, double window, double reward_time, int step_checks,
-                          double best = std::numeric_limits<double>::infinity());
+                          double best = std::numeric_limits<double>::infinity(), GaitObserver* watch = nullptr);
   /// change the world from now on (the next window's start): see Perturbation. Throws std::invalid_argument for a
   /// module outside the group, a second perturbation, or rough ground on the fast model.
   void perturb(Perturbation p);
@@ -137,6 +146,7 @@ struct LearnStep {
   double time = 0;
   double best = 0;
   const WindowResult* result = nullptr;
+  double check_seconds = 0;  ///< simulated time of every finer-step re-run so far (s)
 };
 
 struct LearnResult {
@@ -145,6 +155,7 @@ struct LearnResult {
   double best = 0;                ///< best window reward (m per reward_time)
   std::vector<double> best_genes; ///< the parameters that earned it
   std::vector<double> final_genes;///< the learner's parameters at the end (spsa: theta; random: the best)
+  double check_seconds = 0;       ///< simulated time of the finer-step re-runs (s)
   bool finished = false;          ///< the budget is spent; false when `keep_going` stopped the run
   bool resumed = false;
 };

@@ -82,6 +82,9 @@ struct Trajectory {
   std::string config_hash;  ///< of the scenario that made it, when known
   RecordSettings settings;
   std::vector<TrajectorySegment> segments;
+  /// a learning run's record (docs/learning.md, "Replay"): JSON object text stored under the header's `learning`
+  /// key, read back as it was; empty (the key absent) for every other trajectory
+  std::string learning;
 };
 
 /// a file that is not a valid trajectory; what() says what is wrong and where

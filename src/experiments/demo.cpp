@@ -7,9 +7,11 @@
 // the optimiser's finished best.json, summary.json), and the optimisation resumes from its checkpoint. Every
 // stage reads its inputs back from the folder, in a fresh run as in a resumed one, so both end with the same
 // bytes.
+#include <signal.h>
 #include <sys/resource.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -19,6 +21,7 @@
 #include "modloco/experiments.hpp"
 #include "modloco/files.hpp"
 #include "modloco/group.hpp"
+#include "modloco/learn.hpp"
 #include "modloco/optim/gait_problem.hpp"
 #include "modloco/run_lock.hpp"
 #include "modloco/version.hpp"
@@ -32,6 +35,7 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr const char* kGaitSegment = "learned gait";
+constexpr const char* kLearningReplay = "learning.mlt";  // on-line: the learning's sampled windows (docs/learning.md)
 constexpr int kStages = 4;
 
 double wall_now() {
@@ -100,13 +104,51 @@ class Timing {
 constexpr double kGaitPerAssembly = 1.25;
 
 // what a folder's demo.json must match for the run to continue there
-json identity(const Scenario& s, const std::string& algo, double budget) {
-  return {{"format", "modloco demo"},     {"version", 1},
-          {"modloco_version", version()}, {"config_hash", config_hash(s)},
-          {"seed", s.assembly.seed},      {"modules", s.assembly.modules},
-          {"time", s.assembly.time},      {"algo", algo},
-          {"budget_seconds", budget},     {"config", dump_toml(s)}};
+json identity(const Scenario& s, const std::string& algo, double budget, bool online, double window) {
+  json id = {{"format", "modloco demo"},     {"version", 1},
+             {"modloco_version", version()}, {"config_hash", config_hash(s)},
+             {"seed", s.assembly.seed},      {"modules", s.assembly.modules},
+             {"time", s.assembly.time},      {"algo", algo},
+             {"budget_seconds", budget},     {"config", dump_toml(s)}};
+  if (online) {  // only then: an off-line demo's demo.json is what it always was
+    id["learn"] = "online";
+    id["window"] = window;
+  }
+  return id;
 }
+
+// SIGINT/SIGTERM during the on-line learning: stop at the next window boundary (its checkpoint written); a second
+// signal acts as usual (the off-line optimiser's driver does the same for its steps)
+volatile std::sig_atomic_t g_learn_stop = 0;
+extern "C" void on_learn_signal(int sig) {
+  g_learn_stop = 1;
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  ::sigemptyset(&dfl.sa_mask);
+  ::sigaction(sig, &dfl, nullptr);
+}
+class LearnSignalGuard {
+ public:
+  LearnSignalGuard() {
+    g_learn_stop = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_learn_signal;
+    ::sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    ::sigaction(SIGINT, &sa, &old_int_);
+    ::sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~LearnSignalGuard() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  LearnSignalGuard(const LearnSignalGuard&) = delete;
+  LearnSignalGuard& operator=(const LearnSignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
 
 // the scenario keys whose values differ between the config text of a demo.json and `s`: "key is value" pairs
 // joined by "and" (the old values), and the new values; none when the old config cannot be read (another
@@ -153,6 +195,11 @@ bool check_folder(const fs::path& out, const json& id, const Scenario& s, bool r
   } catch (const std::exception& e) {
     throw OutputDirError(state.string() + ": not a demo state file: " + e.what());
   }
+  for (const char* key : {"learn", "window"})  // an on-line demo's keys, absent from an off-line demo's identity
+    if (old.contains(key) && !id.contains(key))
+      throw OutputDirError(out.string() + " holds a demo whose " + key + " is " + old[key].dump() +
+                           ", this one is off-line (no --learn online): rerun with the options it was started "
+                           "with, or choose another folder");
   for (auto it = id.begin(); it != id.end(); ++it) {
     if (it.key() == "config") continue;  // the hash covers it; its text would make an unreadable message
     if (it.key() == "config_hash" && old.contains("config_hash") && old["config_hash"] != it.value()) {
@@ -259,9 +306,10 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
   };
   const Scenario& s = o.scenario;
   const double budget = o.budget_seconds;
-  const Encoding encoding = optim::default_encoding(o.algo);
+  // on-line learning drives harmonic oscillators (Eq 4.1), whatever its method
+  const Encoding encoding = o.online ? Encoding::harmonic : optim::default_encoding(o.algo);
   const fs::path& out = o.out;
-  const json id = identity(s, o.algo, budget);
+  const json id = identity(s, o.algo, budget, o.online, o.window);
   const bool continuing = check_folder(out, id, s, o.resume);
   prepare_output_dir(out);
   const RunLock lock(out, "demo");  // one demo at a time in a folder (docs/hardening.md, "Run folders")
@@ -356,7 +404,63 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
 
   // --- 3. learn a gait
   json gait = nullptr;
-  if (group) {
+  std::optional<LearnResult> learned;  // on-line
+  if (group && o.online) {
+    // modloco learn on the group in this folder (log.csv, best.json, final.json, progress.*, checkpoint), its
+    // budget counting the finer-step re-runs as the optimiser's does; the sampled windows go to learning.mlt
+    LearnSettings ls;
+    ls.method = parse_learn_method(o.algo);
+    ls.seed = seed;
+    ls.window = o.window;
+    ls.budget_counts_checks = true;
+    ls.record = true;
+    ls.record_file = kLearningReplay;
+    ls.record_ids = choice.modules;
+    const bool resumed = fs::exists(out / "checkpoint");
+    bool finished = false;
+    if (resumed) {
+      try {
+        const json l = read_json(out / "checkpoint").at("learner");
+        finished = l.at("spent").get<double>() + l.at("check_seconds").get<double>() >= budget;
+      } catch (const std::exception&) {
+        finished = false;  // run_learning says what is wrong with it
+      }
+    }
+    stage(3, "learn",
+          finished ? "reused (the learning's checkpoint has spent its budget)"
+                   : o.algo + " on-line for " + optim::format_duration(budget) +
+                         " simulated (finer-step re-runs counted)" + (resumed ? ", resumed from its checkpoint" : ""));
+    if (!finished) timing.begin();
+    LearnResult r;
+    {
+      const LearnSignalGuard guard;
+      r = run_learning(s, *group, "group.json", ls, budget, out, resumed, [&](const LearnStep& st) {
+        const double spent = st.time + st.check_seconds;
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "%s simulated (%s of it re-runs)  best window %.3f m  %llu windows",
+                      optim::format_duration(spent).c_str(), optim::format_duration(st.check_seconds).c_str(),
+                      st.best, static_cast<unsigned long long>(st.window + 1));
+        update(std::min(1.0, spent / budget), buf, -1);
+        return g_learn_stop == 0;
+      });
+    }
+    if (!r.finished) {
+      done("interrupted; the checkpoint holds every finished window: rerun the same command to continue");
+      result.status = DemoResult::Status::interrupted;
+      return result;
+    }
+    if (!finished) {
+      timing.end("learn", resumed);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "best window %.4f m / %g s after %llu windows, %s simulated", r.best,
+                    ls.reward_time, static_cast<unsigned long long>(r.windows),
+                    optim::format_duration(r.time + r.check_seconds).c_str());
+      done(buf);
+    }
+    learned = r;
+    // the best honest window's genes; none when every window was refused: then the learner's last point
+    gait = read_json(out / (fs::exists(out / "best.json") ? "best.json" : "final.json"));
+  } else if (group) {
     const fs::path best_file = out / "best.json";
     const bool resumed = fs::exists(out / "checkpoint");
     bool finished = false;
@@ -432,22 +536,33 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
     Recorder rec(traj.settings, traj.program, traj.config_hash);
     RecordingObserver watch(rec, choice.modules);
     const Evaluation ev = evaluate_genes(s, *group, encoding, genes, &watch);
+    if (learned) {  // on-line: the learning's sampled windows between the assembly and the learned gait
+      const Trajectory lt = decode_trajectory(read_file(out / kLearningReplay, kMaxTrajectoryBytes));
+      for (const TrajectorySegment& seg : lt.segments) traj.segments.push_back(seg);
+      traj.learning = lt.learning;
+    }
     if (!rec.trajectory().segments.empty())
       traj.segments.push_back(rec.trajectory().segments.front());
     else
       note("the best gait was refused before any physics (" + ev.reason + "): nothing to replay");
-    const double learned = gait.at("fitness").get<double>();
-    const bool same = ev.fitness == learned;
     best = {{"distance", ev.distance},
             {"fitness", ev.fitness},
             {"accepted", !ev.rejected},
             {"reason", ev.rejected ? ev.reason : ""},
             {"checks", checks_json(ev, s.locomotion)},
-            {"evaluation_sim_seconds", ev.sim_seconds},
-            {"recorded_run_equals_best_json", same}};
+            {"evaluation_sim_seconds", ev.sim_seconds}};
+    // on-line, best.json holds no off-line fitness: this run is its off-line score (modloco evaluate's)
+    const bool same = learned || ev.fitness == gait.at("fitness").get<double>();
+    if (learned) {
+      best["genome"] = fs::exists(out / "best.json") ? "best.json" : "final.json";
+      best["online_reward"] = gait.at("meta").at("online_reward");
+      best["note"] = "the genes of the best honest window on-line, scored off-line from rest (modloco evaluate)";
+    } else {
+      best["recorded_run_equals_best_json"] = same;
+    }
     if (!same)
       throw std::runtime_error("the recorded run of the best gait scored " + json(ev.fitness).dump() +
-                               " where best.json says " + json(learned).dump() +
+                               " where best.json says " + gait.at("fitness").dump() +
                                ": the evaluation is not pure");
   }
   const std::string traj_bytes = encode_trajectory(traj);
@@ -484,7 +599,31 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
       {"size", choice.modules.size()},
       {"docks", choice.docks},
       {"tied_with", choice.ties}};
-  if (group) {
+  if (group && learned) {
+    const Wiring w = wire_group(static_cast<int>(group->modules.size()), group->docks);
+    summary["group"]["oscillators"] = w.neighbours.size();
+    summary["group"]["couplings"] = w.pairs.size();
+    summary["group"]["file"] = "group.json";
+    summary["optimisation"] = nullptr;
+    summary["learning"] = {
+        {"stage", "learn"},
+        {"mode", "online"},
+        {"method", o.algo},
+        {"encoding", to_string(encoding)},
+        {"genes", gait.at("genes").size()},
+        {"window", o.window},
+        {"budget", o.budget},
+        {"budget_seconds", budget},
+        {"budget_counts", "the group's learning time and the finer-step re-runs of its windows"},
+        {"windows", learned->windows},
+        {"learning_seconds", learned->time},
+        {"check_seconds", learned->check_seconds},
+        {"status", "complete"},
+        {"best_online_reward", learned->best},
+        {"best_found_at_s", gait.at("meta").at("found_at_s")},
+        {"replay", kLearningReplay}};
+    summary["best_gait"] = best;
+  } else if (group) {
     const Wiring w = wire_group(static_cast<int>(group->modules.size()), group->docks);
     summary["group"]["oscillators"] = w.neighbours.size();
     summary["group"]["couplings"] = w.pairs.size();
@@ -514,8 +653,8 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
   json files = json::array();
   for (const char* f :
        {"demo.json", "world.json", "metrics.json", "metrics.csv", "metrics.png", "metrics.svg", "metrics.gp",
-        "group.json", "log.csv", "best.json", "checkpoint", "progress.png", "progress.svg", "progress.gp",
-        "trajectory.mlt", "replay.html", "timing.json"})
+        "group.json", "log.csv", "best.json", "final.json", "checkpoint", "progress.png", "progress.svg",
+        "progress.gp", kLearningReplay, "trajectory.mlt", "replay.html", "timing.json"})
     if (fs::exists(out / f)) files.push_back(f);
   files.push_back("summary.json");
   summary["files"] = files;
@@ -524,7 +663,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
   done("wrote trajectory.mlt (" + std::to_string(traj.segments.size()) +
                 " segments) and replay.html");
 
-  for (const char* st : {"assemble", "group", "optimise", "replay"})
+  for (const char* st : {"assemble", "group", "optimise", "learn", "replay"})
     if (timing.cpu(st) > 0) result.cpu_seconds += timing.cpu(st);
   result.stop_reason = stop_reason;
   result.exploded = exploded;

@@ -365,6 +365,16 @@ std::string encode_trajectory(const Trajectory& t) {
                  {"pos_unit", st.pos_unit},
                  {"quat_unit", st.quat_unit},
                  {"segments", json::array()}};
+  if (!t.learning.empty()) {
+    json l;
+    try {
+      l = json::parse(t.learning);
+    } catch (const json::exception& e) {
+      throw std::invalid_argument(std::string("trajectory: learning is not valid JSON: ") + e.what());
+    }
+    if (!l.is_object()) throw std::invalid_argument("trajectory: learning must be a JSON object");
+    header["learning"] = std::move(l);
+  }
   std::string data;
   for (std::size_t si = 0; si < t.segments.size(); ++si) {
     const TrajectorySegment& s = t.segments[si];
@@ -484,6 +494,10 @@ Trajectory decode_trajectory(std::string_view bytes) {
   const json& segs = R::array(h, "", "segments");
   for (std::size_t i = 0; i < segs.size(); ++i) {
     t.segments.push_back(read_segment(segs[i], "segments[" + std::to_string(i) + "]", data, t.settings));
+  }
+  if (h.contains("learning")) {
+    if (!h["learning"].is_object()) R::fail("learning", "expected an object");
+    t.learning = h["learning"].dump();
   }
   return t;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 #include "modloco/learn.hpp"
 #include "modloco/plot.hpp"
 #include "modloco/rng.hpp"
+#include "modloco/trajectory.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
 
@@ -66,8 +68,77 @@ json settings_json(const LearnSettings& ls) {
     j["perturb"] = to_string(ls.perturb);
     j["perturb_at"] = ls.perturb_at;
   }
+  if (ls.budget_counts_checks) j["budget_counts_checks"] = true;  // likewise: only where it was asked for
+  if (ls.record) j["record"] = ls.record_file;
   return j;
 }
+
+// --- the replay of a learning run (docs/learning.md, "Replay")
+
+// windows sampled over the budget, besides the best so far: the file stays at about this many segments + 1
+constexpr int kRecordedSamples = 8;
+
+// what the replay keeps between windows; `every`, `kept` and `best_window` go into the checkpoint
+struct ReplayState {
+  std::uint64_t every = 1;                  // window w is sampled when w % every == 0 (window 0 always)
+  std::vector<std::uint64_t> kept;          // the windows in the file, in the order run
+  std::int64_t best_window = -1;            // the best honest window's index (-1: none yet)
+  std::vector<TrajectorySegment> segments;  // parallel to kept
+  std::vector<std::array<double, 3>> series;  // per window: learning time (s), reward, best so far, as logged
+
+  json to_json() const { return {{"every", every}, {"kept", kept}, {"best_window", best_window}}; }
+  void from_json(const json& j) {
+    every = j.at("every").get<std::uint64_t>();
+    kept = j.at("kept").get<std::vector<std::uint64_t>>();
+    best_window = j.at("best_window").get<std::int64_t>();
+    if (every == 0) throw std::runtime_error("record.every is 0");
+  }
+};
+
+// the page's record of the run: every window's time and rewards, and which window each segment shows
+std::string replay_learning(const ReplayState& rs, const LearnSettings& ls) {
+  json w = json::array();
+  for (const auto& [t, r, b] : rs.series) w.push_back({t, r, b});
+  return json{{"method", to_string(ls.method)},
+              {"reward_time", ls.reward_time},
+              {"window", ls.window},
+              {"columns", {"time_s", "reward", "best"}},
+              {"windows", w},
+              {"segments", rs.kept}}
+      .dump();
+}
+
+std::string replay_bytes(std::vector<TrajectorySegment> segments, std::string learning, const std::string& hash) {
+  Trajectory t;
+  t.program = std::string("modloco ") + version();
+  t.config_hash = hash;
+  t.segments = std::move(segments);
+  t.learning = std::move(learning);
+  return encode_trajectory(t);
+}
+
+std::string segment_name(std::uint64_t w, double time, double reward, double reward_time, const std::string& verdict) {
+  char when[40], buf[160];
+  if (time < 120)
+    std::snprintf(when, sizeof when, "%.0f s", time);
+  else
+    std::snprintf(when, sizeof when, "%.1f min", time / 60);
+  std::snprintf(buf, sizeof buf, "learning window %llu at %s: %.2f m / %g s", static_cast<unsigned long long>(w),
+                when, reward, reward_time);
+  std::string name = buf;
+  if (!verdict.empty()) name += " (" + verdict.substr(0, verdict.find(':')) + ")";
+  return name;
+}
+
+// the recorder sees a window's full-step run
+struct WindowRecorder final : GaitObserver {
+  WindowRecorder(Recorder& r, const std::vector<int>& shown) : rec(r), ids(shown) {}
+  void begin(const World& w) override { rec.begin(w, "window", ids); }
+  void step(const World& w) override { rec.observe(w); }
+  void end(const World& w) override { rec.end(w); }
+  Recorder& rec;
+  const std::vector<int>& ids;
+};
 
 json perturbation_json(const Perturbation& p) {
   return {{"kind", to_string(p)},    {"seed", p.seed},
@@ -114,9 +185,10 @@ struct LearnerState {
             {"log_rows", log_rows}};
   }
   // only with a perturbation, so that a run without one writes the checkpoint it always wrote
-  json to_json(bool with_perturbation) const {
+  json to_json(bool with_perturbation, const ReplayState* replay) const {
     json j = to_json();
     if (with_perturbation) j["perturbed"] = perturbed;
+    if (replay) j["record"] = replay->to_json();
     return j;
   }
   void from_json(const json& j) {
@@ -286,6 +358,63 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
                          {"group_hash", std::to_string(fnv1a(group_text))}};
   LearnerState st;
   std::unique_ptr<MovingGroup> moving;
+  ReplayState replay;
+  const std::filesystem::path replay_file = dir / ls.record_file;
+  const std::filesystem::path pending_file = dir / (ls.record_file + ".pending");
+  // the kept windows of a resumed run: from the replay file, and the last kept one from the pending file when the
+  // run was killed before it rewrote the replay file. Then the replay file is made whole again at once (before a
+  // new pending file can replace the old one).
+  auto resume_replay = [&](ReplayState& rs) {
+    std::map<std::uint64_t, TrajectorySegment> have;
+    auto take = [&](const std::filesystem::path& p, const char* key) {
+      if (!std::filesystem::exists(p)) return;
+      try {
+        Trajectory t = decode_trajectory(read_file(p, kMaxTrajectoryBytes));
+        const json l = json::parse(t.learning.empty() ? std::string("{}") : t.learning);
+        const std::vector<std::uint64_t> idx = l.at(key).get<std::vector<std::uint64_t>>();
+        for (std::size_t i = 0; i < idx.size() && i < t.segments.size(); ++i) have[idx[i]] = std::move(t.segments[i]);
+      } catch (const std::exception& e) {
+        throw OutputDirError(p.string() + ": cannot continue the replay from it: " + e.what());
+      }
+    };
+    take(replay_file, "segments");
+    take(pending_file, "pending");
+    for (std::uint64_t w : rs.kept) {
+      const auto it = have.find(w);
+      if (it == have.end())
+        throw OutputDirError(replay_file.string() + ": does not hold window " + std::to_string(w) +
+                             ", which the checkpoint's replay keeps");
+      rs.segments.push_back(it->second);
+    }
+    // the series of every window, from the log the checkpoint continues
+    const std::string text = read_file(log);
+    std::size_t pos = text.find('\n') + 1;
+    while (pos < text.size()) {
+      const std::size_t nl = text.find('\n', pos);
+      const std::string row = text.substr(pos, nl - pos);
+      std::vector<std::string> f;
+      for (std::size_t a = 0; f.size() < 6;) {
+        const std::size_t c = row.find(',', a);
+        f.push_back(row.substr(a, c - a));
+        if (c == std::string::npos) break;
+        a = c + 1;
+      }
+      if (f.size() < 6) throw OutputDirError(log.string() + ": a row with fewer than 6 fields");
+      rs.series.push_back({std::stod(f[1]), std::stod(f[4]), std::stod(f[5])});
+      pos = nl + 1;
+    }
+    write_file_atomic(replay_file, replay_bytes(rs.segments, replay_learning(rs, ls), hash));
+    std::filesystem::remove(pending_file);
+  };
+  const std::vector<int> shown = [&] {
+    std::vector<int> ids = ls.record_ids;
+    if (ids.empty())
+      for (std::size_t m = 0; m < group.modules.size(); ++m) ids.push_back(static_cast<int>(m));
+    return ids;
+  }();
+  if (ls.record && shown.size() != group.modules.size())
+    throw std::invalid_argument("learn: record_ids names " + std::to_string(shown.size()) + " modules, the group has " +
+                                std::to_string(group.modules.size()));
   if (resume) {
     json cp;
     try {
@@ -326,12 +455,25 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       throw OutputDirError(checkpoint.string() + ": damaged: " + e.what());
     }
     trim_log(log, st.log_rows);
+    if (ls.record) {
+      try {
+        replay.from_json(cp.at("learner").at("record"));
+      } catch (const std::exception& e) {
+        throw OutputDirError(checkpoint.string() + ": damaged: no replay state: " + e.what());
+      }
+      resume_replay(replay);
+    }
   } else {
     prepare_output_dir(dir);
     write_file_atomic(log, kLogHeader);
     learner.start(st);
     moving = std::make_unique<MovingGroup>(s, group);
     st.spent = s.locomotion.settle;
+    if (ls.record) {
+      const double per_window = s.locomotion.transition + ls.window;
+      const double expected = std::ceil(std::max(0.0, budget - st.spent) / per_window);
+      replay.every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(expected / kRecordedSamples)));
+    }
   }
 
   const json meta_base = {{"group", group_source},
@@ -352,7 +494,8 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
   result.resumed = resume;
   bool stopped = false;
   const bool perturbing = ls.perturb.kind != Perturbation::Kind::none;
-  while (st.spent < budget && !stopped) {
+  auto counted = [&] { return st.spent + (ls.budget_counts_checks ? st.check_seconds : 0); };
+  while (counted() < budget && !stopped) {
     if (perturbing && !st.perturbed && st.spent >= ls.perturb_at) {
       Perturbation p = ls.perturb;
       p.seed = derive_seed(ls.seed, 0, "learn-perturb");
@@ -360,8 +503,10 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
       st.perturbed = true;
     }
     const std::string probe = learner.propose(st);
-    const WindowResult r =
-        moving->run_window(st.candidate, ls.window, ls.reward_time, ls.window_step_checks, st.best);
+    Recorder rec(RecordSettings{}, std::string("modloco ") + version(), hash);
+    WindowRecorder watch(rec, shown);
+    const WindowResult r = moving->run_window(st.candidate, ls.window, ls.reward_time, ls.window_step_checks,
+                                              st.best, ls.record ? &watch : nullptr);
     st.spent += s.locomotion.transition + ls.window;
     st.check_seconds += r.check_seconds;
     ++st.windows;
@@ -386,13 +531,42 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
                                                  ls.method == LearnMethod::spsa
                                                      ? "SPSA's estimate theta at the end (never measured as such)"
                                                      : "the random search's current best at the end"));
+    // the replay: window 0 and every `every`-th window stay; the best so far stays until a better one replaces it.
+    // A newly kept window goes to the pending file before the checkpoint, so a kill before the replay file is
+    // rewritten loses nothing.
+    bool replay_changed = false;
+    if (ls.record) {
+      const std::uint64_t w = st.windows - 1;
+      // the values as the log has them (6 decimals), so that a resumed run, which reads them back, writes the same
+      replay.series.push_back({std::stod(fmt(st.spent)), std::stod(fmt(r.reward)), std::stod(fmt(st.best))});
+      const bool sampled = w % replay.every == 0;
+      if ((sampled || better) && !rec.trajectory().segments.empty()) {
+        TrajectorySegment seg = rec.trajectory().segments.front();
+        seg.name = segment_name(w, st.spent, r.reward, ls.reward_time, r.verdict);
+        if (better && replay.best_window >= 0 && static_cast<std::uint64_t>(replay.best_window) % replay.every != 0) {
+          const auto at = std::find(replay.kept.begin(), replay.kept.end(),
+                                    static_cast<std::uint64_t>(replay.best_window));
+          if (at != replay.kept.end()) {
+            replay.segments.erase(replay.segments.begin() + (at - replay.kept.begin()));
+            replay.kept.erase(at);
+          }
+        }
+        if (better) replay.best_window = static_cast<std::int64_t>(w);
+        replay.kept.push_back(w);
+        replay.segments.push_back(seg);
+        write_file_atomic(pending_file, replay_bytes({seg}, json{{"pending", {w}}}.dump(), hash));
+        replay_changed = true;
+      } else if (better) {
+        replay.best_window = static_cast<std::int64_t>(w);  // (no frames: refused before any physics)
+      }
+    }
     const MovingGroup::Snapshot snap = moving->snapshot();
     json cp = {{"format", kCheckpointFormat},
                      {"version", kCheckpointVersion},
                      {"settings", identity["settings"]},
                      {"config_hash", hash},
                      {"group_hash", identity["group_hash"]},
-                     {"learner", st.to_json(perturbing)},
+                     {"learner", st.to_json(perturbing, ls.record ? &replay : nullptr)},
                      {"world", world_to_text(snap.world, hash)},
                      {"running", snap.running ? json(*snap.running) : json(nullptr)},
                      {"settled_height", snap.settled_height},
@@ -400,18 +574,25 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     if (!snap.phase_offsets.empty()) cp["phase_offsets"] = snap.phase_offsets;  // closed loop only
     if (snap.perturbation.kind != Perturbation::Kind::none) cp["perturbation"] = perturbation_json(snap.perturbation);
     write_file_atomic(checkpoint, cp.dump() + "\n");
+    if (replay_changed) {
+      write_file_atomic(replay_file, replay_bytes(replay.segments, replay_learning(replay, ls), hash));
+      std::filesystem::remove(pending_file);
+    }
     if (keep_going) {
-      LearnStep step{st.windows - 1, st.spent, st.best, &r};
+      LearnStep step{st.windows - 1, st.spent, st.best, &r, st.check_seconds};
       stopped = !keep_going(step);
     }
   }
   plot_with_gnuplot(dir, "progress", plot_script(st.spent, ls.reward_time));
+  if (ls.record)  // with every window's rewards so far (the file is rewritten above only when a segment is kept)
+    write_file_atomic(replay_file, replay_bytes(replay.segments, replay_learning(replay, ls), hash));
   result.windows = st.windows;
+  result.check_seconds = st.check_seconds;
   result.time = st.spent;
   result.best = st.best;
   result.best_genes = st.best_genes;
   result.final_genes = st.theta;
-  result.finished = st.spent >= budget;
+  result.finished = counted() >= budget;
   return result;
 }
 

@@ -240,9 +240,10 @@ namespace {
 // of each step (t: the time then, s).
 template <class Target, class Feed>
 double simulate(World& w, double t0, std::uint64_t blend_steps, std::uint64_t window_steps, const Target& target,
-                const Feed& feed, detail::HonestyMeter& meter, Evaluation& ev) {
+                const Feed& feed, detail::HonestyMeter& meter, Evaluation& ev, GaitObserver* watch = nullptr) {
   const double dt = w.scenario().world.step;
   Vec3 p0 = w.centre_of_mass();
+  if (watch) watch->begin(w);
   for (std::uint64_t i = 0; i < blend_steps + window_steps && !w.exploded(); ++i) {
     const double blend = blend_steps ? std::min(1.0, static_cast<double>(i + 1) / blend_steps) : 1.0;
     feed(t0 + static_cast<double>(i) * dt);
@@ -250,16 +251,18 @@ double simulate(World& w, double t0, std::uint64_t blend_steps, std::uint64_t wi
     for (int m = 0; m < w.module_count(); ++m)
       for (int a = 0; a < 2; ++a) w.set_joint_target(m, a, target(static_cast<std::size_t>(2 * m + a), t, blend));
     w.step();
+    if (watch) watch->step(w);
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     meter.observe(w, ev);
   }
+  if (watch) watch->end(w);
   const Vec3 p1 = w.centre_of_mass();
   return std::hypot(p1[0] - p0[0], p1[1] - p0[1]);
 }
 }  // namespace
 
 WindowResult MovingGroup::run_window(const std::vector<double>& genes, double window, double reward_time,
-                                     int step_checks, double best) {
+                                     int step_checks, double best, GaitObserver* watch) {
   Impl& g = *impl_;
   const LocomotionParams& L = g.s.locomotion;
   const std::optional<Gait> next = g.decode_genes(genes);
@@ -301,7 +304,7 @@ WindowResult MovingGroup::run_window(const std::vector<double>& genes, double wi
   offset = offset_start;
   r.distance =
       simulate(*g.world, t0, steps(L.transition, dt), steps(window, dt), target, feed_in(*g.world, dt), meter,
-               r.measures);
+               r.measures, watch);
   const std::vector<double> offset_end = offset;
   if (g.world->exploded()) {
     r.verdict = "exploded: " + g.world->explosion();

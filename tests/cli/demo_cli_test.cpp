@@ -168,6 +168,84 @@ TEST_F(DemoCli, SameSeedGivesTheSameBytesAndAKilledRunResumesToThem) {
   EXPECT_NE(again.output.find("complete"), std::string::npos) << again.output;
 }
 
+// --learn online: the scene of kTiny, the learning stage `modloco learn` (windows of 0.5 s after 0.3 s blends) for
+// 5 simulated seconds, its finer-step re-runs counted
+const std::string kTinyOnline =
+    "--modules 6 --time 4 --seed 2 --learn online --budget 5s --window 0.5 --set world.arena_radius=0.15 "
+    "--set assembly.min_spacing=0.07 --set dock.d_max_cm=0.5 --set dock.l_max_cm=0.8 "
+    "--set dock.delta_max_deg=15 --set locomotion.settle=0.2 --set locomotion.transition=0.3 "
+    "--set locomotion.eval_time=1";
+
+TEST(DemoCliOnline, LearnsOnTheMovingGroupAndAKilledRunResumesToTheSameFiles) {
+  const fs::path a = scratch("demo_cli_online", "a"), c = scratch("demo_cli_online", "c");
+  const auto ra = run_cli("demo " + kTinyOnline + " --out " + a.string());
+  ASSERT_EQ(ra.code, 0) << ra.output;
+  EXPECT_NE(ra.output.find("[3/4] learn"), std::string::npos) << ra.output;
+  const json s = json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(s.at("status"), "complete");
+  EXPECT_TRUE(s.at("optimisation").is_null());
+  const json& l = s.at("learning");
+  EXPECT_EQ(l.at("stage"), "learn");
+  EXPECT_EQ(l.at("method"), "random");
+  EXPECT_EQ(l.at("budget_seconds").get<double>(), 5);
+  EXPECT_GE(l.at("learning_seconds").get<double>() + l.at("check_seconds").get<double>(), 5);
+  EXPECT_GE(l.at("windows").get<int>(), 2);
+  const json t = json::parse(slurp(a / "timing.json"));
+  EXPECT_TRUE(t.at("stages").contains("learn"));
+  EXPECT_FALSE(t.at("stages").contains("optimise"));
+  EXPECT_TRUE(json::parse(slurp(a / "demo.json")).at("learn") == "online");
+
+  // the replay: the assembly, the learning's sampled windows, then the learned gait from rest
+  const Trajectory tr = decode_trajectory(slurp(a / "trajectory.mlt"));
+  ASSERT_GE(tr.segments.size(), 3u);
+  EXPECT_EQ(tr.segments.front().name, "assembly");
+  EXPECT_EQ(tr.segments.back().name, "learned gait");
+  for (std::size_t i = 1; i + 1 < tr.segments.size(); ++i)
+    EXPECT_EQ(tr.segments[i].name.rfind("learning window ", 0), 0u) << tr.segments[i].name;
+  EXPECT_EQ(json::parse(tr.learning).at("windows").size(), l.at("windows").get<std::size_t>());
+
+  // the recorded gait is best.json's (or final.json's) genes scored off-line, as modloco evaluate scores them
+  const std::string genome = s.at("best_gait").at("genome");
+  const auto ev = run_cli("evaluate --params " + (a / genome).string() + " --group " + (a / "group.json").string());
+  ASSERT_TRUE(ev.code == 0 || ev.code == 1) << ev.output;
+  const auto at = ev.output.find("distance ");
+  ASSERT_NE(at, std::string::npos) << ev.output;
+  EXPECT_NEAR(std::stod(ev.output.substr(at + 9)), s.at("best_gait").at("distance").get<double>(), 1e-6);
+
+  // killed once the learning has written its first checkpoint, then the same command again
+  std::vector<std::string> argv = {MODLOCO_CLI, "demo"};
+  std::istringstream words(kTinyOnline);
+  for (std::string w; words >> w;) argv.push_back(w);
+  argv.push_back("--out");
+  argv.push_back(c.string());
+  const pid_t pid = test::spawn_logged(argv, c.parent_path() / "c.log");
+  ASSERT_GT(pid, 0);
+  bool killed = false;
+  for (int i = 0; i < 6000 && !killed; ++i) {
+    if (fs::exists(c / "checkpoint")) {
+      killed = ::kill(pid, SIGKILL) == 0;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const int code = test::wait_exit_code(pid);
+  ASSERT_TRUE(killed) << slurp(c.parent_path() / "c.log");
+  ASSERT_EQ(code, 128 + SIGKILL) << "the run ended before the kill: " << slurp(c.parent_path() / "c.log");
+  const auto rc = run_cli("demo " + kTinyOnline + " --out " + c.string());
+  ASSERT_EQ(rc.code, 0) << rc.output;
+  EXPECT_NE(rc.output.find("resumed from its checkpoint"), std::string::npos) << rc.output;
+  for (const char* f : kResults) EXPECT_EQ(slurp(a / f), slurp(c / f)) << f;
+  for (const char* f : {"final.json", "checkpoint", "learning.mlt"}) EXPECT_EQ(slurp(a / f), slurp(c / f)) << f;
+
+  // an on-line demo's folder is not continued off-line, nor with another method
+  const auto offline = run_cli("demo " + kTiny + " --out " + c.string());
+  EXPECT_EQ(offline.code, 2) << offline.output;
+  EXPECT_NE(offline.output.find("holds a demo whose learn is \"online\""), std::string::npos) << offline.output;
+  const auto spsa = run_cli("demo " + kTinyOnline + " --algo spsa --out " + c.string());
+  EXPECT_EQ(spsa.code, 2) << spsa.output;
+  fs::remove_all(a.parent_path());
+}
+
 TEST(DemoCliInput, SaysSoWhenNoGroupFormsAndStillWritesTheReplay) {
   // two modules far apart for half a second: nothing docks
   const fs::path d = scratch("demo_cli_nogroup", "x");
@@ -188,6 +266,7 @@ TEST(DemoCliInput, RefusesBadOptionsWithExitCode2AndWritesNothing) {
   const fs::path d = scratch("demo_cli_input", "x");
   for (const std::string bad : {"--modules 0", "--modules many", "--time -5", "--budget soon", "--budget 0",
                                 "--algo nope", "--jobs 0", "--jobs -1", "--set no.such_key=1",
+                                "--learn sometimes", "--learn online --algo sa", "--learn online --window 0",
                                 "--config /nonexistent.toml", "--seed x", "--bogus"}) {
     const auto r = run_cli("demo " + bad + " --out " + d.string());
     EXPECT_EQ(r.code, 2) << bad << "\n" << r.output;

@@ -4,11 +4,14 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
 
 #include "cli/cli_run.hpp"
 #include "modloco/files.hpp"
 #include "modloco/learn.hpp"
 #include "modloco/optim/gait_problem.hpp"
+#include "modloco/trajectory.hpp"
 
 using namespace modloco;
 namespace fs = std::filesystem;
@@ -331,4 +334,86 @@ TEST(Learn, ARunBranchedIntoAPerturbationOnResumeIsTheUnbrokenPerturbedRun) {
   other.perturb = parse_perturbation("heavy:2");
   EXPECT_THROW(run_learning(s, g, kGroup, other, 9.5, cut, true), OutputDirError);
   EXPECT_THROW(run_learning(s, g, kGroup, short_settings(LearnMethod::spsa), 9.5, cut, true), OutputDirError);
+}
+
+// The replay of a learning run (docs/learning.md, "Replay"): windows of 0.25 s after 0.25 s blends, 10 windows; a
+// window is sampled every ceil(10 / 8) = 2, so windows 0, 2, 4, 6, 8 and the best honest one are kept.
+TEST(Learn, ARecordedRunKeepsTheSampledAndTheBestWindowsAndAKilledRunResumesToTheSameReplay) {
+  Scenario s = short_scenario();
+  s.locomotion.transition = 0.25;
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  LearnSettings ls = short_settings(LearnMethod::random);
+  ls.window = 0.25;
+  ls.record = true;
+  LearnSettings unrecorded = ls;
+  unrecorded.record = false;
+  const double budget = 5.5;
+  const fs::path plain = fresh("rec_plain"), whole = fresh("rec_whole"), cut = fresh("rec_cut");
+  run_learning(s, g, kGroup, unrecorded, budget, plain, false);
+  const LearnResult r = run_learning(s, g, kGroup, ls, budget, whole, false);
+  ASSERT_EQ(r.windows, 10u);
+  EXPECT_EQ(slurp(plain / "log.csv"), slurp(whole / "log.csv")) << "recording changes nothing of the run";
+  EXPECT_FALSE(fs::exists(plain / "trajectory.mlt"));
+
+  const Trajectory t = decode_trajectory(slurp(whole / "trajectory.mlt"));
+  const nlohmann::json l = nlohmann::json::parse(t.learning);
+  ASSERT_EQ(l.at("windows").size(), 10u);
+  // every window's time, reward and best as log.csv has them; the best honest window is the last to raise `best`
+  std::istringstream log(slurp(whole / "log.csv"));
+  std::string row;
+  std::getline(log, row);
+  std::set<std::uint64_t> expected = {0, 2, 4, 6, 8};
+  double best_before = 0;
+  std::int64_t best_window = -1;
+  for (std::int64_t w = 0; std::getline(log, row); ++w) {
+    std::vector<std::string> f;
+    std::istringstream cells(row);
+    for (std::string c; f.size() < 6 && std::getline(cells, c, ',');) f.push_back(c);
+    ASSERT_EQ(f.size(), 6u) << row;
+    EXPECT_EQ(l["windows"][static_cast<std::size_t>(w)][0].get<double>(), std::stod(f[1])) << w;
+    EXPECT_EQ(l["windows"][static_cast<std::size_t>(w)][1].get<double>(), std::stod(f[4])) << w;
+    EXPECT_EQ(l["windows"][static_cast<std::size_t>(w)][2].get<double>(), std::stod(f[5])) << w;
+    if (std::stod(f[5]) > best_before) {
+      best_before = std::stod(f[5]);
+      best_window = w;
+    }
+  }
+  ASSERT_GE(best_window, 0) << "some window must be honest for this test to see the best kept";
+  expected.insert(static_cast<std::uint64_t>(best_window));  // an earlier best between samples has left
+  const auto kept = l.at("segments").get<std::vector<std::uint64_t>>();
+  EXPECT_EQ(std::set<std::uint64_t>(kept.begin(), kept.end()), expected);
+  ASSERT_EQ(t.segments.size(), kept.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    const TrajectorySegment& seg = t.segments[i];
+    EXPECT_EQ(seg.name.rfind("learning window " + std::to_string(kept[i]) + " at ", 0), 0u) << seg.name;
+    EXPECT_EQ(seg.modules.size(), 4u);
+    EXPECT_NEAR(seg.times.back() - seg.times.front(), 0.5, 1e-9) << "the blend and the window";
+    EXPECT_GE(seg.frames(), 15u);
+  }
+  EXPECT_FALSE(fs::exists(whole / "trajectory.mlt.pending"));
+
+  // killed after window 4's checkpoint, before the replay file was rewritten: the file as window 3 left it and
+  // window 4 in the pending file
+  std::string before;
+  const LearnResult first = run_learning(s, g, kGroup, ls, budget, cut, false, [&](const LearnStep& st) {
+    if (st.window == 3) before = slurp(cut / "trajectory.mlt");
+    return st.window < 4;
+  });
+  ASSERT_EQ(first.windows, 5u);
+  const Trajectory after = decode_trajectory(slurp(cut / "trajectory.mlt"));
+  const auto after_kept = nlohmann::json::parse(after.learning).at("segments").get<std::vector<std::uint64_t>>();
+  const auto at4 = std::find(after_kept.begin(), after_kept.end(), 4u);
+  ASSERT_NE(at4, after_kept.end());
+  Trajectory pending = after;
+  pending.segments = {after.segments[static_cast<std::size_t>(at4 - after_kept.begin())]};
+  pending.learning = R"({"pending":[4]})";
+  modloco::test::write_text(cut / "trajectory.mlt", before);
+  EXPECT_THROW(run_learning(s, g, kGroup, ls, budget, cut, true), OutputDirError)
+      << "window 4 is in neither file";
+  modloco::test::write_text(cut / "trajectory.mlt.pending", encode_trajectory(pending));
+  const LearnResult rest = run_learning(s, g, kGroup, ls, budget, cut, true);
+  EXPECT_TRUE(rest.finished);
+  for (const char* f : {"log.csv", "final.json", "checkpoint", "trajectory.mlt"})
+    EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
+  EXPECT_FALSE(fs::exists(cut / "trajectory.mlt.pending"));
 }

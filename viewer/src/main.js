@@ -143,6 +143,71 @@ function prepareGroups(seg) {
   seg.eventTimes = seg.events.map((e) => e.time);
 }
 
+// the on-line learning's record (docs/learning.md, "Replay"): every window's learning time, reward and best so far,
+// and which segments show which window (their names say, "learning window W at ...")
+function prepareLearning(header, segs) {
+  const l = header.learning;
+  if (!l || !Array.isArray(l.windows) || l.windows.length === 0) return null;
+  const win = l.windows;
+  for (const s of segs) {
+    const m = /^learning window (\d+) /.exec(s.name);
+    s.learnWindow = m && Number(m[1]) < win.length ? Number(m[1]) : -1;
+  }
+  let top = 0;
+  for (const w of win) top = Math.max(top, w[1], w[2]);
+  return { windows: win, rewardTime: l.reward_time || 20, end: win[win.length - 1][0], top: top > 0 ? top * 1.1 : 1 };
+}
+
+function drawLearning(canvas, L, segs, current) {
+  const w = canvas.clientWidth;
+  const h = canvas.clientHeight;
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  const c = canvas.getContext('2d');
+  c.clearRect(0, 0, w, h);
+  const left = 34;
+  const bottom = h - 16;
+  const x = (t) => left + (t / L.end) * (w - left - 8);
+  const y = (r) => bottom - (r / L.top) * (bottom - 16);
+  c.strokeStyle = '#9aa5b1';
+  c.beginPath();
+  c.moveTo(left, 12);
+  c.lineTo(left, bottom);
+  c.lineTo(w - 6, bottom);
+  c.stroke();
+  c.fillStyle = '#4d5968';
+  c.font = '10px sans-serif';
+  c.fillText(L.top.toFixed(2), 2, 18);
+  c.fillText('0', left - 10, bottom);
+  c.fillText('m / ' + L.rewardTime + ' s', left + 4, 10);
+  const minutes = L.end >= 120;
+  c.fillText((minutes ? (L.end / 60).toFixed(1) + ' min' : L.end.toFixed(0) + ' s') + ' learning', w - 80, h - 3);
+  c.fillStyle = '#9ecae1';
+  for (const [t, r] of L.windows) c.fillRect(x(t) - 1.5, y(r) - 1.5, 3, 3);
+  c.strokeStyle = '#08519c';
+  c.lineWidth = 2;
+  c.beginPath();
+  let prev = 0;
+  c.moveTo(x(0), y(0));
+  for (const [t, , b] of L.windows) { c.lineTo(x(t), y(prev)); c.lineTo(x(t), y(b)); prev = b; }
+  c.stroke();
+  c.lineWidth = 1.5;
+  c.strokeStyle = '#d9480f';
+  for (const s of segs) {
+    if (s.learnWindow < 0) continue;
+    const [t, r] = L.windows[s.learnWindow];
+    c.beginPath();
+    c.arc(x(t), y(r), 4, 0, 2 * Math.PI);
+    c.stroke();
+  }
+  if (current) {
+    c.strokeStyle = '#a33b0b';
+    c.beginPath();
+    c.moveTo(x(current.time), 12);
+    c.lineTo(x(current.time), bottom);
+    c.stroke();
+  }
+}
+
 function start() {
   const began = performance.now();
   const traj = decodeTrajectory(readEmbedded());
@@ -165,6 +230,9 @@ function start() {
   }
   const total = offset;
   document.title = 'modloco replay: ' + segs.map((s) => s.name).join(' + ');
+  const learning = prepareLearning(traj.header, segs);
+  const learnPlot = $('learnplot');
+  if (learning) learnPlot.style.display = 'block';
 
   // renderer, camera, light
   const canvas = $('scene');
@@ -549,6 +617,23 @@ function start() {
       ' m from where it was at t = ' + fmtTime(segs[0].t0 + s.offset + s.times[t0] - s.t0) + ' (path ' +
       s.path[f].toFixed(3) + ' m)';
     status.dataset.distance = moved.toFixed(4);
+    if (learning) {
+      // where the shown window lies in the learning: its end is the log's time; it began a segment's length before
+      let current = null;
+      if (s.learnWindow >= 0) {
+        const [end, reward] = learning.windows[s.learnWindow];
+        current = { time: Math.max(0, end - s.duration + (local - s.t0)), reward };
+        const best = s.learnWindow > 0 ? learning.windows[s.learnWindow - 1][2] : 0;
+        const mins = (v) => (v / 60).toFixed(1) + ' min';
+        $('learning').textContent = 'learning time ' + mins(current.time) + ' of ' + mins(learning.end) +
+          ' \u00b7 window ' + s.learnWindow + ' of ' + learning.windows.length + ': ' + reward.toFixed(3) + ' m / ' +
+          learning.rewardTime + ' s \u00b7 best before it ' + best.toFixed(3);
+      } else {
+        $('learning').textContent = '';
+      }
+      status.dataset.learningWindow = String(s.learnWindow);
+      drawLearning(learnPlot, learning, segs, current);
+    }
     drawTimeline(si, local);
     if (document.activeElement !== scrub) scrub.value = String(now);
   }
@@ -581,6 +666,8 @@ function start() {
   status.dataset.modules = String(ids.size);
   status.dataset.segments = String(segs.length);
   status.dataset.docks = String(totalEvents);
+  status.dataset.learningWindows = learning ? String(learning.windows.length) : '0';
+  status.dataset.learningSegments = String(segs.filter((s) => s.learnWindow >= 0).length);
   status.dataset.duration = total.toFixed(3);
   status.textContent = totalFrames + ' frames \u00b7 ' + ids.size + ' modules \u00b7 ' + totalEvents + ' docks \u00b7 ' +
     fmtTime(total) + ' simulated';
