@@ -2,7 +2,8 @@
 // Checks that the page raised no JavaScript error, that it reports the frame, module and docking counts of the
 // trajectory file, that it played, and that its screenshot shows a rendered scene (many colours in the middle).
 // A second page holds two segments (the run, then a wheel-less one) and must play from the first into the second.
-// A third is the replay a tiny `modloco demo` writes: the assembly, then the learned gait.
+// A third is the replay a tiny `modloco demo` writes: the assembly, then the learned gait. A fourth, the replay of
+// a short on-line learning run with its plot of speed against learning time.
 // Usage: node browser_test.mjs --cli MODLOCO --chromium CHROMIUM --work DIR   (exit 77: skipped, no Chromium)
 import { spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
@@ -181,7 +182,7 @@ function checkPage(name, p, want) {
   // segment's own clock
   const clock = p.attr('clock') || '';
   const m = clock.match(/^t = (\d+\.\d\d) s$/);
-  check(m !== null && Math.abs(Number(m[1]) - Number(p.attr('time'))) < 0.006,
+  check(m !== null && Math.abs(Number(m[1]) - Number(p.attr('time')) - (want.clockStart || 0)) < 0.006,
     name + ': the clock reads the timeline in seconds ("' + clock + '", timeline at ' + p.attr('time') + ' s)');
   check(p.attr('shadows') === 'on', name + ': shadows on');
   const readout = /centre: \d+\.\d{3} m from where it was at t = \d+\.\d\d s \(path \d+\.\d{3} m\)/;
@@ -229,6 +230,26 @@ const three = openPage(join(demoDir, 'replay.html'), '#t=3.5', demoShot);
 checkPage('demo', three, { ...expected3, from: 3.5, trail: true });
 check(three.attr('segments') === '2' && three.attr('segment') === '1',
   'demo: it played on into the learned gait (' + three.attr('segment') + ' of ' + three.attr('segments') + ')');
+
+// the replay of a learning run (`modloco learn --record`, docs/learning.md "Replay"): its sampled windows play one
+// after the other, and the plot of every window's speed over learning time is drawn with the window shown
+const learnDir = join(work, 'learn');
+const chain4 = new URL('../../data/groups/chain4.json', import.meta.url).pathname;
+const learn = run(cli, ['learn', '--group', chain4, '--method', 'random', '--seed', '1', '--time', '5s',
+  '--window', '1', '--set', 'locomotion.settle=0.2', '--set', 'locomotion.transition=0.3', '--record',
+  '--out', learnDir], 240000);
+check(learn.status === 0, 'learn --record exits 0' + (learn.status ? ': ' + learn.stderr.slice(-600) : ''));
+const viewLearn = run(cli, ['view', learnDir], 60000);
+check(viewLearn.status === 0, 'view of a learning run exits 0' + (viewLearn.status ? ': ' + viewLearn.stderr : ''));
+const logRows = readFileSync(join(learnDir, 'log.csv'), 'utf8').trim().split('\n').length - 1;
+const four = openPage(join(learnDir, 'replay.html'), '#t=0.5', join(work, 'learn.png'));
+// the clock starts where the first window did: after the 0.2 s settle
+checkPage('learning', four, { ...headerCounts(join(learnDir, 'trajectory.mlt')), from: 0.5, clockStart: 0.2 });
+check(four.attr('learning-windows') === String(logRows) && Number(four.attr('learning-segments')) >= 2,
+  'learning: the page knows every window (' + four.attr('learning-windows') + ' of ' + logRows + ') and shows ' +
+  four.attr('learning-segments') + ' of them');
+check(Number(four.attr('learning-window')) >= 0 && /^learning time \d+\.\d min of /.test(four.text('learning')),
+  'learning: a window is shown with its place in the learning ("' + four.text('learning') + '")');
 
 // the video export, when ffmpeg is there: 2 s of the first run at 2x, 10 frames a second, small frames (21
 // frames: one every 0.2 s of the timeline, both ends included), then a GIF of its first second (6 frames)
