@@ -392,25 +392,24 @@ TEST(Learn, ARecordedRunKeepsTheSampledAndTheBestWindowsAndAKilledRunResumesToTh
   }
   EXPECT_FALSE(fs::exists(whole / "trajectory.mlt.pending"));
 
-  // killed after window 4's checkpoint, before the replay file was rewritten: the file as window 3 left it and
-  // window 4 in the pending file
+  // killed after window 4's checkpoint, before the replay file was rewritten: the rewrite fails here (a folder in
+  // its way), which leaves the folder as such a kill would
   std::string before;
-  const LearnResult first = run_learning(s, g, kGroup, ls, budget, cut, false, [&](const LearnStep& st) {
-    if (st.window == 3) before = slurp(cut / "trajectory.mlt");
-    return st.window < 4;
-  });
-  ASSERT_EQ(first.windows, 5u);
-  const Trajectory after = decode_trajectory(slurp(cut / "trajectory.mlt"));
-  const auto after_kept = nlohmann::json::parse(after.learning).at("segments").get<std::vector<std::uint64_t>>();
-  const auto at4 = std::find(after_kept.begin(), after_kept.end(), 4u);
-  ASSERT_NE(at4, after_kept.end());
-  Trajectory pending = after;
-  pending.segments = {after.segments[static_cast<std::size_t>(at4 - after_kept.begin())]};
-  pending.learning = R"({"pending":[4]})";
+  EXPECT_ANY_THROW(run_learning(s, g, kGroup, ls, budget, cut, false, [&](const LearnStep& st) {
+    if (st.window == 3) {
+      before = slurp(cut / "trajectory.mlt");
+      fs::remove(cut / "trajectory.mlt");
+      fs::create_directory(cut / "trajectory.mlt");
+    }
+    return true;
+  }));
+  EXPECT_EQ(nlohmann::json::parse(slurp(cut / "checkpoint"))["learner"]["windows"], 5) << "window 4's checkpoint";
+  ASSERT_TRUE(fs::exists(cut / "trajectory.mlt.pending")) << "window 4, kept, waits in the pending file";
+  fs::remove(cut / "trajectory.mlt");
   modloco::test::write_text(cut / "trajectory.mlt", before);
-  EXPECT_THROW(run_learning(s, g, kGroup, ls, budget, cut, true), OutputDirError)
-      << "window 4 is in neither file";
-  modloco::test::write_text(cut / "trajectory.mlt.pending", encode_trajectory(pending));
+  fs::rename(cut / "trajectory.mlt.pending", cut / "aside");
+  EXPECT_THROW(run_learning(s, g, kGroup, ls, budget, cut, true), OutputDirError) << "window 4 is in neither file";
+  fs::rename(cut / "aside", cut / "trajectory.mlt.pending");
   const LearnResult rest = run_learning(s, g, kGroup, ls, budget, cut, true);
   EXPECT_TRUE(rest.finished);
   for (const char* f : {"log.csv", "final.json", "checkpoint", "trajectory.mlt"})
