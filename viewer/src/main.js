@@ -180,7 +180,9 @@ function drawLearning(canvas, L, segs, current) {
   c.fillText('0', left - 10, bottom);
   c.fillText('m / ' + L.rewardTime + ' s', left + 4, 10);
   const minutes = L.end >= 120;
-  c.fillText((minutes ? (L.end / 60).toFixed(1) + ' min' : L.end.toFixed(0) + ' s') + ' learning', w - 80, h - 3);
+  c.textAlign = 'right';
+  c.fillText((minutes ? (L.end / 60).toFixed(1) + ' min' : L.end.toFixed(0) + ' s') + ' of learning', w - 4, h - 3);
+  c.textAlign = 'left';
   c.fillStyle = '#9ecae1';
   for (const [t, r] of L.windows) c.fillRect(x(t) - 1.5, y(r) - 1.5, 3, 3);
   c.strokeStyle = '#08519c';
