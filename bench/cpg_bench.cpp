@@ -7,6 +7,10 @@
 //                                random starts, 60 s each
 //   modloco_cpg_bench runaway    ring of three with inconsistent targets (1/4 cycle each): largest weight
 //                                over 40 s
+//   modloco_cpg_bench quadruped RULE CONTROL [TRIALS] [GAITS_SEED]
+//                                Table 3.1 with rule "seed" or "phase" and regulation CONTROL (1/s):
+//                                TRIALS (100) per ordered transition from the streams of `modloco gaits` with
+//                                gaits.seed GAITS_SEED (1), and a drift run per gait. A few CPU seconds.
 //   modloco_cpg_bench random RULE CONTROL [COUNT] [SEED]
 //                                COUNT (240) random networks with consistent targets, a third each rings,
 //                                chains and random trees of 3-16 oscillators (1 Hz, 15 deg, tied links), rule
@@ -245,7 +249,8 @@ int quadruped(int argc, char** argv) {
   alg.rule = parse_adapt_rule(argv[2]);
   alg.amplitude_control = std::atof(argv[3]);
   const int trials = argc > 4 ? std::atoi(argv[4]) : 100;
-  const Scenario s;
+  Scenario s;
+  if (argc > 5) s.gaits.seed = std::strtoull(argv[5], nullptr, 10);
   const double c0 = cpu_s();
   std::vector<TrialResult> all;
   int diverged = 0;
@@ -300,7 +305,7 @@ int main(int argc, char** argv) {
     runaway();
   } else if (mode == "quadruped") {
     if (quadruped(argc, argv) != 0) {
-      std::fprintf(stderr, "usage: modloco_cpg_bench quadruped seed|phase CONTROL [TRIALS]\n");
+      std::fprintf(stderr, "usage: modloco_cpg_bench quadruped seed|phase CONTROL [TRIALS] [GAITS_SEED]\n");
       return 2;
     }
   } else if (mode == "random") {

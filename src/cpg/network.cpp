@@ -42,6 +42,9 @@ struct Link {
   double acc[4] = {0, 0, 0, 0};   // accumulated 2 eta E dGamma/dw for a_ij, b_ij, a_ji, b_ji
   double prev[4] = {0, 0, 0, 0};  // last applied change, for the momentum
   std::uint64_t sample_steps = 1;
+  // phase rule: the cycle-averaged power tau dA/dt the link's weights feed into each oscillator it drives, as
+  // set at the last sample (x unit), for the regulation's feed-forward
+  double pump = 0;
 };
 
 // how far the amplitude regulation may move an energy from its nominal value, either way (1). Needing more
@@ -132,6 +135,12 @@ struct Network::Impl {
   std::vector<double> gamma;  // workspace: coupling sums
   std::vector<double> norm;   // workspace: the normaliser of each oscillator's Gamma
   std::vector<int> drivers;   // links acting on each oscillator, for the phase rule's share of the coupling
+  // the regulation's integral state, each oscillator's energy before the feed-forward; used only while a
+  // phase-rule link exists (`has_phase_rule`), otherwise the regulated energy is live[i].energy itself
+  std::vector<double> reg;
+  std::vector<double> pump;     // workspace: the phase-rule links' power into each oscillator (x unit)
+  bool has_phase_rule = false;  // some adaptive link follows the phase rule
+  bool widths_stale = true;     // links were added since the phase rule's lock widths were set
   gsl_odeiv2_system sys{};
   gsl_odeiv2_driver* drv = nullptr;
   std::uint64_t n = 0;
@@ -224,6 +233,7 @@ struct Network::Impl {
   bool adapt() {
     const double* s = y.data();
     bool changed = false;
+    if (has_phase_rule && widths_stale) loop_widths();
     for (Link& l : links) {
       if (!l.s.adaptive) continue;
       if (l.ap.rule == AdaptRule::phase) {
@@ -235,6 +245,42 @@ struct Network::Impl {
       if (apply) changed |= apply_changes(l);
     }
     return changed;
+  }
+
+  // The phase rule's lock width of each link: AdaptParams::lock_width, but at most 1/(2 L) cycles for a link
+  // on a loop whose shortest length is L links. On a loop of L links with consistent targets a twisted
+  // state (the phase differences one whole cycle off around the loop) has errors near 1/L on every link; it
+  // is unstable only where a larger error pulls less, i.e. beyond the lock width. The loops are those of
+  // the phase-rule links (either direction), found by a breadth-first search around each link.
+  void loop_widths() {
+    widths_stale = false;
+    const std::size_t nv = osc.size();
+    std::vector<std::vector<std::pair<std::size_t, std::size_t>>> adj(nv);  // (neighbour, link)
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      const Link& l = links[k];
+      if (!l.s.adaptive || l.ap.rule != AdaptRule::phase) continue;
+      adj[l.s.i].push_back({l.s.j, k});
+      adj[l.s.j].push_back({l.s.i, k});
+    }
+    std::vector<int> dist(nv);
+    std::vector<std::size_t> queue;
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      Link& l = links[k];
+      if (!l.s.adaptive || l.ap.rule != AdaptRule::phase) continue;
+      // shortest path from i to j without this link
+      std::fill(dist.begin(), dist.end(), -1);
+      queue.assign(1, l.s.i);
+      dist[l.s.i] = 0;
+      for (std::size_t q = 0; q < queue.size() && dist[l.s.j] < 0; ++q)
+        for (const auto& [v, via] : adj[queue[q]])
+          if (via != k && dist[v] < 0) {
+            dist[v] = dist[queue[q]] + 1;
+            queue.push_back(v);
+          }
+      double w = l.ap.lock_width;
+      if (dist[l.s.j] > 0) w = std::min(w, 0.5 / (dist[l.s.j] + 1));
+      l.s.lock_width = w;
+    }
   }
 
   // The phase rule (docs/oscillators.md): with Gamma = a sin(theta_j) + b cos(theta_j) on the limit cycle,
@@ -258,8 +304,12 @@ struct Network::Impl {
     // bound) would otherwise pull against each other through the loop (trot -> bound took 5.8 s instead
     // of 1.3 s)
     const double eb = e <= -kPi * 5 / 6 ? e + 2 * kPi : e;
-    const double beta = psi + kPi / 2 + eb - shaped(eb, 2 * kPi * l.ap.lock_width);
+    const double c = shaped(eb, 2 * kPi * l.s.lock_width);
+    const double beta = psi + kPi / 2 + eb - c;
     const double a = r * std::cos(beta), b = r * std::sin(beta);
+    // beta - psi = pi/2 - c(eb) (mod 2 pi), so the cycle average of Gamma cos(theta_i) is (r/2) cos(c(eb)),
+    // the same on j through the backward weights
+    l.pump = r / 2 * std::cos(c);
     const bool changed = a != l.s.a_ij || b != l.s.b_ij;
     l.s.a_ij = a;
     l.s.b_ij = b;
@@ -328,10 +378,36 @@ struct Network::Impl {
   bool regulate() {
     const double k = set.amplitude_control * set.step;
     bool changed = false;
+    if (has_phase_rule && set.feed_forward) return regulate_with_feed_forward(k);
     for (std::size_t i = 0; i < osc.size(); ++i) {
       const double a = cpg::amplitude(osc[i], y[2 * i], y[2 * i + 1]);
       const double e = std::clamp(live[i].energy * std::exp(k * (1 - a * a / osc[i].energy)),
                                   osc[i].energy / kEnergyRange, osc[i].energy * kEnergyRange);
+      changed |= e != live[i].energy;
+      live[i].energy = e;
+    }
+    return changed;
+  }
+
+  // The phase rule knows the power its weights feed in: tau dA/dt averages to -(alpha/2)(A^2 - E')/E' A + P
+  // for an energy E' in Eq 3.5 and a cycle-averaged coupling power P. For the amplitude to rest at sqrt(E)
+  // the energy must be E' = E / (1 + 2 P / (alpha sqrt(E))). The integral controller runs as without the
+  // feed-forward, on its own state `reg`, and only takes up what the average misses; both stay in the range.
+  bool regulate_with_feed_forward(double k) {
+    std::fill(pump.begin(), pump.end(), 0.0);
+    for (const Link& l : links) {
+      if (!l.s.adaptive || l.ap.rule != AdaptRule::phase) continue;
+      pump[l.s.i] += l.pump;
+      if (l.s.type != LinkType::forward) pump[l.s.j] += l.pump;
+    }
+    bool changed = false;
+    for (std::size_t i = 0; i < osc.size(); ++i) {
+      const double e0 = osc[i].energy;
+      const double a = cpg::amplitude(osc[i], y[2 * i], y[2 * i + 1]);
+      reg[i] = std::clamp(reg[i] * std::exp(k * (1 - a * a / e0)), e0 / kEnergyRange, e0 * kEnergyRange);
+      const double ff = osc[i].alpha > 0 ? 1 + 2 * pump[i] / (osc[i].alpha * osc[i].amplitude()) : 1;
+      const double e =
+          ff > 0 ? std::clamp(reg[i] / ff, e0 / kEnergyRange, e0 * kEnergyRange) : e0 * kEnergyRange;
       changed |= e != live[i].energy;
       live[i].energy = e;
     }
@@ -398,6 +474,8 @@ std::size_t Network::add_oscillator(const OscillatorParams& p, double x0, double
   m.gamma.push_back(0);
   m.norm.push_back(1);
   m.drivers.push_back(0);
+  m.reg.push_back(p.energy);
+  m.pump.push_back(0);
   m.drop_driver();
   return m.osc.size() - 1;
 }
@@ -415,6 +493,7 @@ std::size_t Network::add_link(std::size_t i, std::size_t j, LinkType type, doubl
   l.s.j = j;
   l.s.type = type;
   m.links.push_back(l);
+  m.widths_stale = true;
   ++m.drivers[i];
   if (type != LinkType::forward) ++m.drivers[j];
   set_weights(m.links.size() - 1, a_ij, b_ij, a_ji, b_ji);
@@ -451,6 +530,7 @@ std::size_t Network::add_adaptive_link(std::size_t i, std::size_t j, double phi_
   l.s.adaptive = true;
   l.s.target = phi_ij;
   l.ap = p;
+  if (p.rule == AdaptRule::phase) m.has_phase_rule = true;
   l.epoch_steps = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(p.epoch / m.set.step)));
   l.sample_steps =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(p.interval / m.set.step)));
@@ -598,7 +678,9 @@ double Network::acceleration(std::size_t i) const {
 }
 
 LinkState Network::link(std::size_t k) const {
-  return impl_->check_link(k).s;
+  impl_->check_link(k);
+  if (impl_->has_phase_rule && impl_->widths_stale) impl_->loop_widths();
+  return impl_->links[k].s;
 }
 
 double Network::phase_error(std::size_t k) const {
@@ -632,7 +714,12 @@ std::uint64_t Network::state_hash() const {
   for (const Link& l : m.links) {
     for (double w : {l.s.a_ij, l.s.b_ij, l.s.a_ji, l.s.b_ji, l.s.target}) h = mix(h, w);
     for (int k = 0; k < 4; ++k) h = mix(mix(h, l.acc[k]), l.prev[k]);
+    if (l.s.adaptive && l.ap.rule == AdaptRule::phase) h = mix(h, l.pump);
   }
+  // the regulation's own state, apart from the live energy only with phase-rule links (so the seed rule's
+  // hashes are those of before the feed-forward)
+  if (m.has_phase_rule)
+    for (double e : m.reg) h = mix(h, e);
   h = mix(h, m.carry);
   h = mix(h, m.learning ? 1.0 : 0.0);
   h = mix(h, m.diverged ? 1.0 : 0.0);

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <vector>
 
+#include "modloco/config.hpp"
+#include "modloco/cpg/gaits.hpp"
 #include "modloco/cpg/network.hpp"
 #include "modloco/rng.hpp"
 
@@ -238,5 +240,86 @@ TEST(PhaseRule, RingOfThreeWithRegulationLocksFromRandomStarts) {
       for (std::size_t i = 0; i < 3; ++i)
         EXPECT_NEAR(n.amplitude(i), kLeg.amplitude(), 0.02 * kLeg.amplitude());
     }
+  }
+}
+
+// The phase rule's changes (issue 19, last goals) must leave the seed's algorithm bit for bit as it was: its
+// state hash after 5 s on the quadruped's loop, without and with the regulation, and on a ring of three with
+// the regulation, pinned to the values the base commit (cceee91) gave.
+TEST(PhaseRule, TheSeedRulesTrajectoryIsUnchanged) {
+  const std::uint64_t pinned[3] = {0xc5bbd0aa3cdff07bULL, 0x5e25804e7071b268ULL, 0xe5d5628a968cbf2dULL};
+  std::uint64_t got[3];
+  Network loop0 = walk_loop(0), loop1 = walk_loop(1);
+  Network ring3 = ring({0.4, 2.5, 4.4}, 1.0 / 3, 1);
+  ASSERT_TRUE(loop0.advance(5.0));
+  ASSERT_TRUE(loop1.advance(5.0));
+  ASSERT_TRUE(ring3.advance(5.0));
+  got[0] = loop0.state_hash();
+  got[1] = loop1.state_hash();
+  got[2] = ring3.state_hash();
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(got[k], pinned[k]) << "network " << k << ": 0x" << std::hex << got[k];
+}
+
+// The phase rule's lock width is AdaptParams::lock_width (1/8 cycle) but at most 1/(2 L) on a loop whose
+// shortest length is L, so that a loop's twisted states (errors near 1/L on every link) stay unstable
+// however long the loop is, while short loops such as the quadruped's get a soft lock.
+TEST(PhaseRule, LockWidthFollowsTheShortestLoopThroughEachLink) {
+  AdaptParams ap;
+  ap.rule = AdaptRule::phase;
+  auto angles = [](std::size_t n) {
+    std::vector<double> a(n);
+    for (std::size_t k = 0; k < n; ++k) a[k] = 0.7 * static_cast<double>(k);
+    return a;
+  };
+  Network loop = walk_loop(1, ap);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_DOUBLE_EQ(loop.link(k).lock_width, 0.125);
+  Network ring16 = ring(angles(16), 1.0 / 16, 1, ap);
+  for (std::size_t k = 0; k < 16; ++k) EXPECT_DOUBLE_EQ(ring16.link(k).lock_width, 1.0 / 32);
+  // a ring of seven (1/14), then a chord 0-3 splits it into loops of four (0-1-2-3) and five (0-3-4-5-6)
+  Network g = ring(angles(7), 0, 1, ap);
+  EXPECT_DOUBLE_EQ(g.link(0).lock_width, 0.5 / 7);
+  const std::size_t chord = g.add_adaptive_link(0, 3, 0, LinkType::tied, ap);
+  EXPECT_DOUBLE_EQ(g.link(chord).lock_width, 0.125);  // on the loop 0-1-2-3 of four
+  EXPECT_DOUBLE_EQ(g.link(1).lock_width, 0.125);      // 1-2, on the same loop
+  EXPECT_DOUBLE_EQ(g.link(4).lock_width, 0.1);        // 4-5, shortest loop 0-3-4-5-6 of five
+  Network pair(NetworkSettings{});
+  pair.add_oscillator(kLeg, 0, kLeg.amplitude());
+  pair.add_oscillator(kLeg, kLeg.amplitude(), 0);
+  pair.add_adaptive_link(0, 1, 0.25, LinkType::tied, ap);
+  EXPECT_DOUBLE_EQ(pair.link(0).lock_width, 0.125);
+  // the seed's rule has none
+  EXPECT_EQ(walk_loop(1).link(0).lock_width, 0);
+}
+
+// The regulation of a network with phase-rule links takes the power the links feed in off the energy at
+// once (feed-forward). Before, only the integral part (1/s) acted, so an oscillator that had just locked ran
+// about 0.7 deg above its 15 deg, and 1 s into the held window after bound -> walk up to 2.6 deg off. The
+// quadruped's six transitions must now each take at most half the seed's Table 3.1(b) and end within 1 deg
+// of 15 deg. 8 trials each, on gaits.seed 3 (neither the streams the parameters were chosen on, 2, nor
+// those reported in docs/oscillators.md, 1).
+TEST(PhaseRule, QuadrupedTransitionsAreFastAndKeepTheAmplitude) {
+  Scenario s;
+  s.gaits.seed = 3;
+  Algorithm alg;
+  alg.rule = AdaptRule::phase;
+  alg.amplitude_control = 1;
+  for (int from = 0; from < kGaitCount; ++from)
+    for (int to = 0; to < kGaitCount; ++to) {
+      if (from == to) continue;
+      std::vector<TrialResult> trials;
+      for (int t = 0; t < 8; ++t) {
+        trials.push_back(run_transition_trial(s, from, to, t, alg));
+        const TrialResult& r = trials.back();
+        ASSERT_TRUE(r.converged) << gait_name(from) << " -> " << gait_name(to) << " trial " << t;
+        EXPECT_LT(std::fabs(r.amplitude_deg_end - 15), 1.0)
+            << gait_name(from) << " -> " << gait_name(to) << " trial " << t;
+      }
+      const double goal = seed_table()[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] / 2;
+      EXPECT_LE(summarise(trials, from, to).mean_s, goal) << gait_name(from) << " -> " << gait_name(to);
+    }
+  for (int gait = 0; gait < kGaitCount; ++gait) {
+    s.gaits.drift_time = 2;
+    const DriftResult d = run_drift(s, gait, alg);
+    EXPECT_NEAR(d.amplitude_deg_start, 15, 0.3) << gait_name(gait);
   }
 }

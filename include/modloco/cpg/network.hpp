@@ -63,8 +63,9 @@ struct AdaptParams {
   /// drives, divided by the number of links driving the busier of them (1)
   double coupling = 1;
   /// phase rule: the phase error at which a link pulls hardest (cycles, in (0, 1/2)); a smaller error is
-  /// pulled in proportionally, a larger one less and less, so that twisted states of rings are unstable
-  double lock_width = 0.05;
+  /// pulled in proportionally, a larger one less and less, so that twisted states of rings are unstable. A
+  /// link on a loop of phase-rule links whose shortest length is L gets at most 1/(2 L) (docs/oscillators.md)
+  double lock_width = 0.125;
 };
 
 /// throws std::invalid_argument naming the bad value unless eta >= 0, 0 <= mu < 1, interval > 0, epoch > 0,
@@ -83,6 +84,10 @@ struct NetworkSettings {
   /// returns to sqrt(E) even while the couplings pump energy into the oscillator, within [E/4, 4 E]; see
   /// docs/oscillators.md.
   double amplitude_control = 0;
+  /// with amplitude_control > 0 and links of the phase rule: the regulation also takes the power those links
+  /// feed in (which the rule knows) off the energy at once, the integral part only the rest; false: the
+  /// integral part alone, as for the seed's rule (docs/oscillators.md)
+  bool feed_forward = true;
 };
 
 /// a link's current weights: a_ij, b_ij act on oscillator i from j; a_ji, b_ji on j from i (zero for forward)
@@ -98,6 +103,8 @@ struct LinkState {
   /// last error E_j toward -target, recurrent links only (x unit); phase rule: -error_i (cycles)
   double error_j = 0;
   std::uint64_t clamped = 0;  ///< weight changes that hit AdaptParams::max_weight (seed rule) (1)
+  /// phase rule: the lock width in force, AdaptParams::lock_width or less on a loop (cycles); 0 otherwise
+  double lock_width = 0;
 };
 
 class Network {
