@@ -36,15 +36,7 @@ struct Wiring {
 };
 Wiring wire_group(int modules, const std::vector<Dock>& docks);
 
-/// how the phase encoding lays out its target phase differences (locomotion.phase_genome, docs/locomotion.md)
-enum class PhaseGenome {
-  seed,            ///< one target per wired pair, drawn independently: around a loop they need not close (§4.1.2)
-  per_oscillator,  ///< one phase theta_k per oscillator; every wired pair's target is theta_i - theta_j
-  tree,            ///< one target per link of a spanning tree of the oscillators, and only those links adapt
-};
-const char* to_string(PhaseGenome g);
-/// "seed", "per_oscillator" or "tree"; throws std::invalid_argument otherwise
-PhaseGenome parse_phase_genome(const std::string& s);
+// PhaseGenome (locomotion.phase_genome), its parse_phase_genome and to_string: modloco/params.hpp
 
 /// the spanning tree of the oscillators that PhaseGenome::tree adapts, as entries of Wiring::pairs in their
 /// order: every module's own pair, and for each dock the link between the two pitch oscillators (2a + 1,

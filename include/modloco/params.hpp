@@ -3,7 +3,9 @@
 /// SI units unless the member name carries another (`_cm`, `_deg`). The TOML keys are `<section>.<member>`;
 /// docs/parameters.md lists them with their ranges (`modloco config --markdown` regenerates it).
 #include <cstdint>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -83,6 +85,22 @@ struct WorldParams {
                                     ///< assembled group only (optimise, evaluate, learn); docs/mujoco.md
 };
 
+/// the names of a choice as text, each in double quotes when `quoted`: "a", "b" or "c" (or a, b or c)
+inline std::string choice_list(const std::vector<const char*>& allowed, bool quoted = true) {
+  const std::string q = quoted ? "\"" : "";
+  std::string list;
+  for (std::size_t i = 0; i < allowed.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == allowed.size() ? " or " : ", ") + q + allowed[i] + q;
+  return list;
+}
+
+/// the position of `value` among `allowed`, or -1
+inline int choice_index(const std::vector<const char*>& allowed, std::string_view value) {
+  for (std::size_t i = 0; i < allowed.size(); ++i)
+    if (value == allowed[i]) return static_cast<int>(i);
+  return -1;
+}
+
 /// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels, engine) that names
 /// nothing known, as (key, message); an empty key when all are known. One list for the configuration's check and
 /// the World's.
@@ -98,16 +116,58 @@ inline std::pair<std::string, std::string> world_choice_problem(const WorldParam
                             {"world.fast_solver", &w.fast_solver, {"step", "quickstep"}},
                             {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}},
                             {"world.engine", &w.engine, {"ode", "mujoco"}}};
-  for (const Choice& c : choices) {
-    std::string list;
-    bool known = false;
-    for (std::size_t i = 0; i < c.allowed.size(); ++i) {
-      known = known || *c.value == c.allowed[i];
-      list += (i == 0 ? "" : i + 1 == c.allowed.size() ? " or " : ", ") + std::string("\"") + c.allowed[i] + "\"";
-    }
-    if (!known) return {c.key, "'" + *c.value + "' is not " + list};
-  }
+  for (const Choice& c : choices)
+    if (choice_index(c.allowed, *c.value) < 0) return {c.key, "'" + *c.value + "' is not " + choice_list(c.allowed)};
   return {};
+}
+
+/// how adaptive links set their weights (cpg.adapt_rule; cpg::AdaptParams::rule)
+enum class AdaptRule {
+  seed,   ///< gradient descent on the seed's state error of Eq 3.7, with momentum and epochs (Eq 3.8-3.11)
+  phase,  ///< weights set from the measured phase error, of bounded size (docs/oscillators.md)
+};
+
+/// how the phase encoding lays out its target phase differences (locomotion.phase_genome, docs/locomotion.md)
+enum class PhaseGenome {
+  seed,            ///< one target per wired pair, drawn independently: around a loop they need not close (§4.1.2)
+  per_oscillator,  ///< one phase theta_k per oscillator; every wired pair's target is theta_i - theta_j
+  tree,            ///< one target per link of a spanning tree of the oscillators, and only those links adapt
+};
+
+/// the names of AdaptRule and PhaseGenome in the order of their values: the one list that the scenario's check
+/// (validate), the parsers and to_string use
+inline const std::vector<const char*>& adapt_rule_names() {
+  static const std::vector<const char*> names = {"seed", "phase"};
+  return names;
+}
+inline const std::vector<const char*>& phase_genome_names() {
+  static const std::vector<const char*> names = {"seed", "per_oscillator", "tree"};
+  return names;
+}
+
+/// "seed" or "phase"
+inline const char* to_string(AdaptRule r) {
+  return adapt_rule_names()[static_cast<std::size_t>(r)];
+}
+/// "seed", "per_oscillator" or "tree"
+inline const char* to_string(PhaseGenome g) {
+  return phase_genome_names()[static_cast<std::size_t>(g)];
+}
+/// parse "seed" or "phase"; throws std::invalid_argument otherwise
+inline AdaptRule parse_adapt_rule(std::string_view s) {
+  const int k = choice_index(adapt_rule_names(), s);
+  if (k < 0)
+    throw std::invalid_argument("adaptive rule must be " + choice_list(adapt_rule_names()) + ", not \"" +
+                                std::string(s) + "\"");
+  return static_cast<AdaptRule>(k);
+}
+/// parse "seed", "per_oscillator" or "tree"; throws std::invalid_argument otherwise
+inline PhaseGenome parse_phase_genome(std::string_view s) {
+  const int k = choice_index(phase_genome_names(), s);
+  if (k < 0)
+    throw std::invalid_argument("unknown phase genome '" + std::string(s) + "' (" +
+                                choice_list(phase_genome_names(), false) + ")");
+  return static_cast<PhaseGenome>(k);
 }
 
 /// Brownian wandering of free modules (seed §2.2.3)

@@ -79,16 +79,6 @@ const char* to_string(LinkType t) {
   return "?";
 }
 
-const char* to_string(AdaptRule r) {
-  return r == AdaptRule::phase ? "phase" : "seed";
-}
-
-AdaptRule parse_adapt_rule(std::string_view s) {
-  if (s == "seed") return AdaptRule::seed;
-  if (s == "phase") return AdaptRule::phase;
-  refuse("adaptive rule must be \"seed\" or \"phase\", not \"" + std::string(s) + "\"");
-}
-
 LinkType parse_link_type(std::string_view s) {
   if (s == "a" || s == "forward") return LinkType::forward;
   if (s == "b" || s == "recurrent") return LinkType::recurrent;

@@ -147,7 +147,7 @@ void apply_table(Scenario& s, const toml::table& t, const std::string& prefix, c
 }  // namespace
 
 ConfigError::ConfigError(std::string file, int line, std::string key, const std::string& problem)
-    : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
+    : std::runtime_error(file + (line > 0 ? std::string(":") + std::to_string(line) : std::string()) + ": " +
                          (key.empty() ? std::string() : key + ": ") + problem),
       file_(std::move(file)),
       line_(line),
@@ -424,12 +424,11 @@ std::string get_param(const Scenario& s, std::string_view key) {
 
 void validate(const Scenario& s) {
   const std::string src = "scenario";
-  if (s.cpg.adapt_rule != "seed" && s.cpg.adapt_rule != "phase")
-    throw ConfigError(src, 0, "cpg.adapt_rule", "'" + s.cpg.adapt_rule + "' is not \"seed\" or \"phase\"");
-  if (s.locomotion.phase_genome != "seed" && s.locomotion.phase_genome != "per_oscillator" &&
-      s.locomotion.phase_genome != "tree")
+  if (choice_index(adapt_rule_names(), s.cpg.adapt_rule) < 0)
+    throw ConfigError(src, 0, "cpg.adapt_rule", "'" + s.cpg.adapt_rule + "' is not " + choice_list(adapt_rule_names()));
+  if (choice_index(phase_genome_names(), s.locomotion.phase_genome) < 0)
     throw ConfigError(src, 0, "locomotion.phase_genome",
-                      "'" + s.locomotion.phase_genome + "' is not \"seed\", \"per_oscillator\" or \"tree\"");
+                      "'" + s.locomotion.phase_genome + "' is not " + choice_list(phase_genome_names()));
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);

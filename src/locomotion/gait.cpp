@@ -29,22 +29,6 @@ Encoding parse_encoding(const std::string& s) {
   throw std::invalid_argument("unknown encoding '" + s + "' (network, phase or harmonic)");
 }
 
-const char* to_string(PhaseGenome g) {
-  switch (g) {
-    case PhaseGenome::seed: return "seed";
-    case PhaseGenome::per_oscillator: return "per_oscillator";
-    case PhaseGenome::tree: return "tree";
-  }
-  return "?";
-}
-
-PhaseGenome parse_phase_genome(const std::string& s) {
-  if (s == "seed") return PhaseGenome::seed;
-  if (s == "per_oscillator") return PhaseGenome::per_oscillator;
-  if (s == "tree") return PhaseGenome::tree;
-  throw std::invalid_argument("unknown phase genome '" + s + "' (seed, per_oscillator or tree)");
-}
-
 Wiring wire_group(int modules, const std::vector<Dock>& docks) {
   Wiring w;
   w.modules = modules;

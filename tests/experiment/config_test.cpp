@@ -149,3 +149,48 @@ TEST(Config, KeysAddedLaterChangeTheHashOnlyAwayFromTheirDefault) {
     EXPECT_EQ(config_hash(t), config_hash(s));
   }
 }
+
+// cpg.adapt_rule and locomotion.phase_genome: one list of names in the params layer, which the scenario's check,
+// the parsers and to_string all use; the messages are those from before the lists moved there
+TEST(Config, AdaptRuleAndPhaseGenomeNamesAreOneList) {
+  auto message = [](Scenario s) {
+    try {
+      validate(s);
+    } catch (const ConfigError& e) {
+      return e.key() + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  Scenario s;
+  s.cpg.adapt_rule = "fast";
+  EXPECT_NE(message(s).find("cpg.adapt_rule: "), std::string::npos);
+  EXPECT_NE(message(s).find("'fast' is not \"seed\" or \"phase\""), std::string::npos) << message(s);
+  s = Scenario{};
+  s.locomotion.phase_genome = "ring";
+  EXPECT_NE(message(s).find("'ring' is not \"seed\", \"per_oscillator\" or \"tree\""), std::string::npos)
+      << message(s);
+  for (const char* name : adapt_rule_names()) {
+    EXPECT_STREQ(to_string(parse_adapt_rule(name)), name);
+    s = Scenario{};
+    s.cpg.adapt_rule = name;
+    EXPECT_EQ(message(s), "accepted");
+  }
+  for (const char* name : phase_genome_names()) {
+    EXPECT_STREQ(to_string(parse_phase_genome(name)), name);
+    s = Scenario{};
+    s.locomotion.phase_genome = name;
+    EXPECT_EQ(message(s), "accepted");
+  }
+  try {
+    parse_adapt_rule("fast");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "adaptive rule must be \"seed\" or \"phase\", not \"fast\"");
+  }
+  try {
+    parse_phase_genome("ring");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "unknown phase genome 'ring' (seed, per_oscillator or tree)");
+  }
+}

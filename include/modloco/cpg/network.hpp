@@ -17,6 +17,7 @@
 #include <string_view>
 
 #include "modloco/cpg/oscillator.hpp"
+#include "modloco/params.hpp"
 
 namespace modloco::cpg {
 
@@ -32,16 +33,11 @@ const char* to_string(LinkType t);
 /// parse "a"/"forward", "b"/"recurrent", "c"/"tied"; throws std::invalid_argument otherwise
 LinkType parse_link_type(std::string_view s);
 
-/// how an adaptive link sets its weights
-enum class AdaptRule {
-  seed,   ///< gradient descent on the seed's state error of Eq 3.7, with momentum and epochs (Eq 3.8-3.11)
-  phase,  ///< weights set from the measured phase error, of bounded size (docs/oscillators.md)
-};
-
-/// "seed" or "phase"
-const char* to_string(AdaptRule r);
-/// parse "seed" or "phase"; throws std::invalid_argument otherwise
-AdaptRule parse_adapt_rule(std::string_view s);
+/// how an adaptive link sets its weights: the enum, its parser and to_string live in the params layer
+/// (modloco/params.hpp), beside the name list the scenario's check uses
+using modloco::AdaptRule;
+using modloco::parse_adapt_rule;
+using modloco::to_string;
 
 /// constants of the adaptive algorithm (Eq 3.8-3.11, or the phase rule)
 struct AdaptParams {
