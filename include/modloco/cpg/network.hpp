@@ -17,6 +17,7 @@
 #include <string_view>
 
 #include "modloco/cpg/oscillator.hpp"
+#include "modloco/params.hpp"
 
 namespace modloco::cpg {
 
@@ -32,16 +33,11 @@ const char* to_string(LinkType t);
 /// parse "a"/"forward", "b"/"recurrent", "c"/"tied"; throws std::invalid_argument otherwise
 LinkType parse_link_type(std::string_view s);
 
-/// how an adaptive link sets its weights
-enum class AdaptRule {
-  seed,   ///< gradient descent on the seed's state error of Eq 3.7, with momentum and epochs (Eq 3.8-3.11)
-  phase,  ///< weights set from the measured phase error, of bounded size (docs/oscillators.md)
-};
-
-/// "seed" or "phase"
-const char* to_string(AdaptRule r);
-/// parse "seed" or "phase"; throws std::invalid_argument otherwise
-AdaptRule parse_adapt_rule(std::string_view s);
+/// how an adaptive link sets its weights: the enum, its parser and to_string live in the params layer
+/// (modloco/params.hpp), beside the name list the scenario's check uses
+using modloco::AdaptRule;
+using modloco::parse_adapt_rule;
+using modloco::to_string;
 
 /// constants of the adaptive algorithm (Eq 3.8-3.11, or the phase rule)
 struct AdaptParams {
@@ -63,8 +59,9 @@ struct AdaptParams {
   /// drives, divided by the number of links driving the busier of them (1)
   double coupling = 1;
   /// phase rule: the phase error at which a link pulls hardest (cycles, in (0, 1/2)); a smaller error is
-  /// pulled in proportionally, a larger one less and less, so that twisted states of rings are unstable
-  double lock_width = 0.05;
+  /// pulled in proportionally, a larger one less and less, so that twisted states of rings are unstable. A
+  /// link on a loop of phase-rule links whose shortest length is L gets at most 1/(2 L) (docs/oscillators.md)
+  double lock_width = 0.125;
 };
 
 /// throws std::invalid_argument naming the bad value unless eta >= 0, 0 <= mu < 1, interval > 0, epoch > 0,
@@ -83,6 +80,10 @@ struct NetworkSettings {
   /// returns to sqrt(E) even while the couplings pump energy into the oscillator, within [E/4, 4 E]; see
   /// docs/oscillators.md.
   double amplitude_control = 0;
+  /// with amplitude_control > 0 and links of the phase rule: the regulation also takes the power those links
+  /// feed in (which the rule knows) off the energy at once, the integral part only the rest; false: the
+  /// integral part alone, as for the seed's rule (docs/oscillators.md)
+  bool feed_forward = true;
 };
 
 /// a link's current weights: a_ij, b_ij act on oscillator i from j; a_ji, b_ji on j from i (zero for forward)
@@ -98,6 +99,8 @@ struct LinkState {
   /// last error E_j toward -target, recurrent links only (x unit); phase rule: -error_i (cycles)
   double error_j = 0;
   std::uint64_t clamped = 0;  ///< weight changes that hit AdaptParams::max_weight (seed rule) (1)
+  /// phase rule: the lock width in force, AdaptParams::lock_width or less on a loop (cycles); 0 otherwise
+  double lock_width = 0;
 };
 
 class Network {
