@@ -56,6 +56,28 @@ fs::path* DemoCli::dir_ = nullptr;
 std::string* DemoCli::output_ = nullptr;
 int DemoCli::code_ = -1;
 
+// `modloco demo ARGS --out dir`, killed with SIGKILL as soon as its first checkpoint exists
+void kill_at_first_checkpoint(const std::string& args, const fs::path& c) {
+  std::vector<std::string> argv = {MODLOCO_CLI, "demo"};
+  std::istringstream words(args);
+  for (std::string w; words >> w;) argv.push_back(w);
+  argv.push_back("--out");
+  argv.push_back(c.string());
+  const pid_t pid = test::spawn_logged(argv, c.parent_path() / "c.log");
+  ASSERT_GT(pid, 0);
+  bool killed = false;
+  for (int i = 0; i < 6000 && !killed; ++i) {
+    if (fs::exists(c / "checkpoint")) {
+      killed = ::kill(pid, SIGKILL) == 0;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const int code = test::wait_exit_code(pid);
+  ASSERT_TRUE(killed) << slurp(c.parent_path() / "c.log");
+  ASSERT_EQ(code, 128 + SIGKILL) << "the run ended before the kill: " << slurp(c.parent_path() / "c.log");
+}
+
 TEST_F(DemoCli, WritesEveryFileAndNamesItsStages) {
   for (const char* f : {"demo.json", "world.json", "metrics.json", "metrics.csv", "metrics.png",
                         "metrics.svg", "group.json", "log.csv", "best.json", "checkpoint", "progress.png",
@@ -136,24 +158,7 @@ TEST_F(DemoCli, SameSeedGivesTheSameBytesAndAKilledRunResumesToThem) {
 
   // killed once the optimisation has written its first checkpoint, then the same command again
   const fs::path c = scratch("demo_cli", "c");
-  std::vector<std::string> argv = {MODLOCO_CLI, "demo"};
-  std::istringstream words(kTiny);
-  for (std::string w; words >> w;) argv.push_back(w);
-  argv.push_back("--out");
-  argv.push_back(c.string());
-  const pid_t pid = test::spawn_logged(argv, c.parent_path() / "c.log");
-  ASSERT_GT(pid, 0);
-  bool killed = false;
-  for (int i = 0; i < 6000 && !killed; ++i) {
-    if (fs::exists(c / "checkpoint")) {
-      killed = ::kill(pid, SIGKILL) == 0;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  const int code = test::wait_exit_code(pid);
-  ASSERT_TRUE(killed) << slurp(c.parent_path() / "c.log");
-  ASSERT_EQ(code, 128 + SIGKILL) << "the run ended before the kill: " << slurp(c.parent_path() / "c.log");
+  ASSERT_NO_FATAL_FAILURE(kill_at_first_checkpoint(kTiny, c));
   EXPECT_FALSE(fs::exists(c / "summary.json"));
   const auto rc = run_cli("demo " + kTiny + " --out " + c.string());
   ASSERT_EQ(rc.code, 0) << rc.output;
@@ -175,6 +180,7 @@ const std::string kTinyOnline =
     "--set assembly.min_spacing=0.07 --set dock.d_max_cm=0.5 --set dock.l_max_cm=0.8 "
     "--set dock.delta_max_deg=15 --set locomotion.settle=0.2 --set locomotion.transition=0.3 "
     "--set locomotion.eval_time=1";
+
 
 TEST(DemoCliOnline, LearnsOnTheMovingGroupAndAKilledRunResumesToTheSameFiles) {
   const fs::path a = scratch("demo_cli_online", "a"), c = scratch("demo_cli_online", "c");
@@ -213,24 +219,7 @@ TEST(DemoCliOnline, LearnsOnTheMovingGroupAndAKilledRunResumesToTheSameFiles) {
   EXPECT_NEAR(std::stod(ev.output.substr(at + 9)), s.at("best_gait").at("distance").get<double>(), 1e-6);
 
   // killed once the learning has written its first checkpoint, then the same command again
-  std::vector<std::string> argv = {MODLOCO_CLI, "demo"};
-  std::istringstream words(kTinyOnline);
-  for (std::string w; words >> w;) argv.push_back(w);
-  argv.push_back("--out");
-  argv.push_back(c.string());
-  const pid_t pid = test::spawn_logged(argv, c.parent_path() / "c.log");
-  ASSERT_GT(pid, 0);
-  bool killed = false;
-  for (int i = 0; i < 6000 && !killed; ++i) {
-    if (fs::exists(c / "checkpoint")) {
-      killed = ::kill(pid, SIGKILL) == 0;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  const int code = test::wait_exit_code(pid);
-  ASSERT_TRUE(killed) << slurp(c.parent_path() / "c.log");
-  ASSERT_EQ(code, 128 + SIGKILL) << "the run ended before the kill: " << slurp(c.parent_path() / "c.log");
+  ASSERT_NO_FATAL_FAILURE(kill_at_first_checkpoint(kTinyOnline, c));
   const auto rc = run_cli("demo " + kTinyOnline + " --out " + c.string());
   ASSERT_EQ(rc.code, 0) << rc.output;
   EXPECT_NE(rc.output.find("resumed from its checkpoint"), std::string::npos) << rc.output;
