@@ -258,6 +258,7 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--learn", o->learn,
                   "how the gait is learned: offline (modloco optimise, a fresh group per trial) or online "
                   "(modloco learn, the group never reset; docs/learning.md)")
+      ->type_name("MODE")
       ->capture_default_str();
   cmd->add_option("--window", o->window, "--learn online: each parameter set is measured over this time (s)")
       ->capture_default_str();
