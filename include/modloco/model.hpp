@@ -18,6 +18,13 @@ enum class PhysicsModel { reference, fast };
 enum class FastWheels { driven, cylinders, bodies };
 /// the physics engine a world runs on (world.engine)
 enum class EngineKind { ode, mujoco };
+/// how a dock holds its angles (dock.hold): ODE's speed-0 motor, or a servo back to the dock's zero angles
+enum class DockHold { motor, servo };
+/// how a braked module stays put (module.brake): the wheel motors at speed 0, or a servo back to where it braked
+enum class Brake { motor, servo };
+/// which face a contact is credited to (dock.face_rule): the side nearest the contact point, or the side facing
+/// along the contact normal
+enum class FaceRule { point, normal };
 
 /// whether this build has the MuJoCo backend (CMake option MODLOCO_MUJOCO)
 bool mujoco_available();
@@ -44,6 +51,9 @@ struct Model {
   double box_erp = 0.2;              ///< ERP of contacts between two modules' boxes (1)
   double box_cfm = 1e-5;             ///< CFM of contacts between two modules' boxes (m/N per step, ODE's units)
   std::uint64_t canonical_steps = 0; ///< world.canonical_interval in whole steps (0: never)
+  DockHold dock_hold = DockHold::motor;  ///< dock.hold
+  Brake brake = Brake::motor;            ///< module.brake
+  FaceRule face_rule = FaceRule::point;  ///< dock.face_rule
 };
 
 /// compile a scenario. Throws std::invalid_argument naming the key when a named choice is unknown or the fast

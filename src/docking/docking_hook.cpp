@@ -21,7 +21,8 @@ bool directly_docked(const std::vector<Dock>& docks, int a, int b) {
   return false;
 }
 
-const std::vector<int>& DockingHook::on_contacts(Engine& engine, const Scenario& sc, double time) {
+const std::vector<int>& DockingHook::on_contacts(Engine& engine, const Model& model, double time) {
+  const Scenario& sc = model.scenario;
   docked_.clear();
   if (!sc.dock.enabled) return docked_;
   todo_ = engine.contacts();
@@ -30,7 +31,7 @@ const std::vector<int>& DockingHook::on_contacts(Engine& engine, const Scenario&
   todo_.erase(std::unique(todo_.begin(), todo_.end(),
                           [&](const ContactReport& x, const ContactReport& y) { return key(x) == key(y); }),
               todo_.end());
-  const bool by_normal = sc.dock.face_rule == "normal";
+  const bool by_normal = model.face_rule == FaceRule::normal;
   for (const ContactReport& k : todo_) {
     ++stats_.tested;
     const BodyState sa = engine.body(k.m1, static_cast<Part>(k.p1)), sb = engine.body(k.m2, static_cast<Part>(k.p2));

@@ -11,7 +11,7 @@ class DockingHook {
  public:
   /// test this step's contacts in a fixed order (so results are reproducible) and dock the accepted faces at
   /// `time` (s); returns the modules of the new docks, two per dock, in the order they docked
-  const std::vector<int>& on_contacts(Engine& engine, const Scenario& sc, double time);
+  const std::vector<int>& on_contacts(Engine& engine, const Model& model, double time);
   const DockingStats& stats() const { return stats_; }
 
  private:

@@ -67,6 +67,9 @@ Model compile_model(const Scenario& s) {
   if (m.fast && w.fast_box_contacts_scaled)
     std::tie(m.box_erp, m.box_cfm) = same_spring_at(w.contact_erp, w.contact_cfm, w.step, m.step);
   m.canonical_steps = static_cast<std::uint64_t>(std::llround(w.canonical_interval / m.step));
+  m.dock_hold = s.dock.hold == "servo" ? DockHold::servo : DockHold::motor;  // names checked above
+  m.brake = s.module.brake == "servo" ? Brake::servo : Brake::motor;
+  m.face_rule = s.dock.face_rule == "normal" ? FaceRule::normal : FaceRule::point;
   return m;
 }
 

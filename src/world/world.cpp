@@ -51,7 +51,7 @@ struct World::Impl {
     engine->moved();
     for (int m = 0; m < static_cast<int>(mods.size()); ++m) control(m);
     engine->collide();
-    for (int m : docking.on_contacts(*engine, sc, time)) modes.docked(m);
+    for (int m : docking.on_contacts(*engine, model, time)) modes.docked(m);
     engine->integrate();
     ++steps;
     time = static_cast<double>(steps) * model.step;

@@ -79,5 +79,27 @@ TEST(Model, AnUnknownChoiceOrAFastStepLongerThanThePeriodIsRefusedByKey) {
   EXPECT_THROW(compile_model(s), std::invalid_argument);
 }
 
+TEST(Model, TheHoldingAndFaceChoicesAreCompiledToEnumsOnce) {
+  Scenario s;
+  Model m = compile_model(s);
+  EXPECT_EQ(m.dock_hold, DockHold::motor);
+  EXPECT_EQ(m.brake, Brake::motor);
+  EXPECT_EQ(m.face_rule, FaceRule::point);
+  s.dock.hold = "servo";
+  s.module.brake = "servo";
+  s.dock.face_rule = "normal";
+  m = compile_model(s);
+  EXPECT_EQ(m.dock_hold, DockHold::servo);
+  EXPECT_EQ(m.brake, Brake::servo);
+  EXPECT_EQ(m.face_rule, FaceRule::normal);
+  s.dock.face_rule = "edge";
+  try {
+    compile_model(s);
+    ADD_FAILURE() << "accepted dock.face_rule = edge";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("dock.face_rule: ", 0), 0u) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace modloco

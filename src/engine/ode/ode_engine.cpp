@@ -492,8 +492,8 @@ class OdeEngine final : public Engine {
   const Scenario& sc = model.scenario;
   const bool fast = model.fast;
   const bool driven = model.driven;  // fast model without wheel bodies: driven wheel contacts
-  const bool servo_docks = sc.dock.hold == "servo";  // dock.hold
-  const bool servo_brakes = sc.module.brake == "servo";  // module.brake
+  const bool servo_docks = model.dock_hold == DockHold::servo;  // dock.hold
+  const bool servo_brakes = model.brake == Brake::servo;        // module.brake
   dWorldID world = nullptr;
   dSpaceID space = nullptr;  // the modules' geoms (reference: and the arena's; the fast model never collides it)
   dSpaceID env_space = nullptr;  // fast model: ground and wall, collided by hand
