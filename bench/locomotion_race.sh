@@ -7,7 +7,7 @@
 #
 # usage: bench/locomotion_race.sh run    [--modloco BIN] [--out DIR] [--budget 1h] [--seeds "1 2 3"]
 #                                        [--algos "sa ga ga-phase random cmaes"] [--procs 2] [--group FILE]
-#                                        [--set KEY=VALUE]... [--tag TAG]
+#                                        [--set KEY=VALUE]... [--option K=V]... [--tag TAG]
 #        bench/locomotion_race.sh report [--modloco BIN] [--out DIR] [--thresholds "0.5 1"] [--horizon 20m]
 # `run` skips finished runs and resumes interrupted ones (stop it with SIGINT to the optimise processes and start it
 # again with the same arguments); CPU seconds (user + sys, all sessions) go to DIR/ALGO-sSEED.cpu; runs go two at a
@@ -26,7 +26,8 @@ while [ $# -gt 0 ]; do
   case $1 in
     --modloco) modloco=$2 ;; --out) out=$2 ;; --budget) budget=$2 ;; --seeds) seeds=$2 ;;
     --algos) algos=$2 ;; --procs) procs=$2 ;; --group) group=$2 ;; --thresholds) thresholds=$2 ;;
-    --horizon) horizon=$2 ;; --set) sets="$sets --set $2" ;; --tag) tag=+$2 ;;
+    --horizon) horizon=$2 ;; --set) sets="$sets --set $2" ;; --option) sets="$sets --option $2" ;;
+    --tag) tag=+$2 ;;
     *) echo "locomotion_race.sh: unknown argument '$1' (see the usage line at the top)" >&2; exit 2 ;;
   esac
   shift 2

@@ -7,17 +7,18 @@
 #
 # usage: bench/phase_genome_race.sh run    [--modloco BIN] [--out DIR] [--budget 30m] [--seeds "1 2 3"]
 #                                          [--group FILE] [--procs 2] [--genomes "per_oscillator tree"]
-#                                          [--rules "seed phase"]
+#                                          [--rules "seed phase"] [--option K=V ...]
 #        bench/phase_genome_race.sh report [--modloco BIN] [--out DIR] [--horizon 30m]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 mode=${1:-}; shift || true
 modloco=$here/build/modloco out=runs/phase_genome_race budget=30m seeds="1 2 3" group=$here/data/groups/chain4.json
-procs=2 genomes="per_oscillator tree" rules="seed phase" horizon=30m
+procs=2 genomes="per_oscillator tree" rules="seed phase" horizon=30m options=()
 while [ $# -gt 0 ]; do
   case $1 in
     --modloco) modloco=$2 ;; --out) out=$2 ;; --budget) budget=$2 ;; --seeds) seeds=$2 ;; --group) group=$2 ;;
     --procs) procs=$2 ;; --genomes) genomes=$2 ;; --rules) rules=$2 ;; --horizon) horizon=$2 ;;
+    --option) options+=(--option "$2") ;;
     *) echo "phase_genome_race.sh: unknown argument '$1' (see the usage lines at the top)" >&2; exit 2 ;;
   esac
   shift 2
@@ -31,7 +32,7 @@ case $mode in
         [ "$r" = phase ] && control=(--set cpg.amplitude_control=1)
         "$race" run --modloco "$modloco" --out "$out" --budget "$budget" --seeds "$seeds" --procs "$procs" \
           --group "$group" --algos ga-phase --tag "$g-$r" --set "locomotion.phase_genome=$g" \
-          --set "cpg.adapt_rule=$r" "${control[@]}"
+          --set "cpg.adapt_rule=$r" "${control[@]}" "${options[@]}"
       done
     done
     ;;
