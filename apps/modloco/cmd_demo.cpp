@@ -34,6 +34,7 @@ struct DemoOptions {
   // value (25 modules, 300 s, seed 1 unless --config or --set say otherwise)
   std::string modules, time, seed;
   std::string algo, budget = kDefaultBudget;  // algo empty: sa off-line, random on-line
+  std::string budget_stop = "exact";
   std::string learn = "offline";
   double window = 10;
   unsigned jobs = 2;
@@ -185,6 +186,11 @@ int run_demo(const DemoOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError("--budget", 0, o.budget, e.what());
   }
+  try {
+    settings.budget_stop = optim::parse_budget_stop(o.budget_stop);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("--budget-stop", 0, o.budget_stop, e.what());
+  }
   if (o.jobs < 1) throw ConfigError("--jobs", 0, "0", "at least 1 worker process");
   if (o.learn != "offline" && o.learn != "online")
     throw ConfigError("--learn", 0, o.learn, "offline (modloco optimise) or online (modloco learn)");
@@ -265,6 +271,11 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--budget", o->budget,
                   "simulated time the optimiser (or the on-line learning, its finer-step re-runs counted) may "
                   "spend: 600s, 20m, 1h")
+      ->capture_default_str();
+  cmd->add_option("--budget-stop", o->budget_stop,
+                  "off-line: exact stops the optimiser at the budget, inside a step if need be; step finishes the "
+                  "step (as before 2026-12-22)")
+      ->type_name("RULE")
       ->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "worker processes evaluating gaits (results do not depend on it)")
       ->capture_default_str();

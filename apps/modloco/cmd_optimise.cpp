@@ -16,7 +16,7 @@ namespace {
 
 struct OptimiseOptions {
   ScenarioFlags flags;
-  std::string group, algo = "sa", encoding, budget = "600s", out;
+  std::string group, algo = "sa", encoding, budget = "600s", budget_stop = "exact", out;
   std::uint64_t seed = 1;
   unsigned jobs = 1;
   bool resume = false, allow_artifacts = false;
@@ -43,6 +43,11 @@ int run_optimise(const OptimiseOptions& o) {
     settings.budget_seconds = optim::parse_budget(o.budget);
   } catch (const std::invalid_argument& e) {
     throw ConfigError("--budget", 0, o.budget, e.what());
+  }
+  try {
+    settings.budget_stop = optim::parse_budget_stop(o.budget_stop);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("--budget-stop", 0, o.budget_stop, e.what());
   }
   // before the first evaluation: a budget below one population is spent whole on it (docs/optimisers.md)
   settings.note = [](const std::string& what) { std::cerr << "modloco: optimise: note: " << what << "\n"; };
@@ -97,9 +102,10 @@ int run_optimise(const OptimiseOptions& o) {
   const optim::RunResult& r = result.run;
   progress.done();
   if (!r.lock_note.empty()) std::cerr << "modloco: optimise: note: " << r.lock_note << "\n";
-  std::printf("%s on %zu modules (%s encoding, %zu genes): best %.4f m after %llu evaluations, %s simulated%s%s\n",
+  std::printf("%s on %zu modules (%s encoding, %zu genes): best %.4f m after %llu evaluations, %s simulated%s%s%s\n",
               o.algo.c_str(), result.group_modules, to_string(e), result.genes, r.best.fitness,
               static_cast<unsigned long long>(r.evaluations), optim::format_duration(r.sim_seconds).c_str(),
+              r.cut ? " (stopped at the budget inside a step)" : "",
               r.status == optim::RunStatus::interrupted ? " [interrupted: --resume continues]" : "",
               r.resumed ? " (resumed)" : "");
   std::printf("wrote %s/best.json, log.csv, progress.png\n", o.out.c_str());
@@ -182,6 +188,10 @@ void add_optimise_command(CLI::App& app, Action& action) {
   cmd->add_option("--algo", o->algo, "algorithm: " + names)->capture_default_str();
   cmd->add_option("--encoding", o->encoding, "network, phase or harmonic (default: the algorithm's, docs)");
   cmd->add_option("--budget", o->budget, "simulated time to spend: 600s, 90m, 5h")->capture_default_str();
+  cmd->add_option("--budget-stop", o->budget_stop,
+                  "exact: stop at the budget, inside a step if need be; step: finish the step (as before 2026-12-22)")
+      ->type_name("RULE")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of every random stream")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "worker processes evaluating in parallel (per MPI rank under mpirun)")
       ->capture_default_str();

@@ -174,6 +174,8 @@ struct DemoSettings {
   double window = 10;         ///< on-line: each parameter set is measured over this time after its blend (s)
   std::string budget;         ///< the budget as given ("20m"), kept in summary.json
   double budget_seconds = 0;  ///< the same in simulated seconds (s), > 0
+  /// off-line: when the optimiser stops for the budget (docs/optimisers.md, "Budgets")
+  optim::BudgetStop budget_stop = optim::BudgetStop::exact;
   unsigned jobs = 2;          ///< worker processes evaluating gaits (results do not depend on it), >= 1
   bool resume = false;        ///< only continue: refuse a folder that holds no demo
   /// the HTML replay page embedding a trajectory file's bytes (the viewer is bundled into the command line)

@@ -100,11 +100,13 @@ class Timing {
 
 // rough wall time of the optimisation, from how fast this machine runs the assembly: measured here, a
 // simulated second of an n-module group walking (exact solver) costs about 1.25 n times a simulated second of
-// one module wandering (docs/demo.md). The budget is overshot by up to one step, so this is a floor.
+// one module wandering (docs/demo.md). Under --budget-stop step the budget is overshot by up to one step, so this
+// is a floor.
 constexpr double kGaitPerAssembly = 1.25;
 
 // what a folder's demo.json must match for the run to continue there
-json identity(const Scenario& s, const std::string& algo, double budget, bool online, double window) {
+json identity(const Scenario& s, const std::string& algo, double budget, bool online, double window,
+              optim::BudgetStop stop) {
   json id = {{"format", "modloco demo"},     {"version", 1},
              {"modloco_version", version()}, {"config_hash", config_hash(s)},
              {"seed", s.assembly.seed},      {"modules", s.assembly.modules},
@@ -113,6 +115,8 @@ json identity(const Scenario& s, const std::string& algo, double budget, bool on
   if (online) {  // only then: an off-line demo's demo.json is what it always was
     id["learn"] = "online";
     id["window"] = window;
+  } else if (stop == optim::BudgetStop::exact) {  // a demo made before the rule existed finished its steps
+    id["budget_stop"] = optim::budget_stop_name(stop);
   }
   return id;
 }
@@ -200,6 +204,11 @@ bool check_folder(const fs::path& out, const json& id, const Scenario& s, bool r
       throw OutputDirError(out.string() + " holds a demo whose " + key + " is " + old[key].dump() +
                            ", this one is off-line (no --learn online): rerun with the options it was started "
                            "with, or choose another folder");
+  if (id.contains("budget_stop") != old.contains("budget_stop") && !id.contains("learn"))
+    throw OutputDirError(out.string() + " holds a demo whose optimiser stops " +
+                         (old.contains("budget_stop") ? "exactly at its budget" : "at the end of a step") +
+                         ": rerun with --budget-stop " + (old.contains("budget_stop") ? "exact" : "step") +
+                         ", or choose another folder");
   for (auto it = id.begin(); it != id.end(); ++it) {
     if (it.key() == "config") continue;  // the hash covers it; its text would make an unreadable message
     if (it.key() == "config_hash" && old.contains("config_hash") && old["config_hash"] != it.value()) {
@@ -309,7 +318,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
   // on-line learning drives harmonic oscillators (Eq 4.1), whatever its method
   const Encoding encoding = o.online ? Encoding::harmonic : optim::default_encoding(o.algo);
   const fs::path& out = o.out;
-  const json id = identity(s, o.algo, budget, o.online, o.window);
+  const json id = identity(s, o.algo, budget, o.online, o.window, o.budget_stop);
   const bool continuing = check_folder(out, id, s, o.resume);
   prepare_output_dir(out);
   const RunLock lock(out, "demo");  // one demo at a time in a folder (docs/hardening.md, "Run folders")
@@ -478,6 +487,7 @@ DemoResult run_demo(const DemoSettings& o, const DemoEvents& events) {
       settings.algo = o.algo;
       settings.seed = seed;
       settings.budget_seconds = budget;
+      settings.budget_stop = o.budget_stop;
       json meta = {{"group", "group.json"},
                    {"group_modules", group->modules.size()},
                    {"assembly_modules", choice.modules},

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 
 namespace modloco::optim::detail {
@@ -48,6 +49,60 @@ Ledger::Entry* Ledger::find(const Genes& x) {
   return nullptr;
 }
 
+void Ledger::count(Genes x, const Evaluation& e) {
+  if (exact()) counted_.push_back({x, e});
+  ++evaluations_;
+  sim_seconds_ += e.sim_seconds;
+  if (!best_.valid || e.fitness > best_.eval.fitness) {
+    best_.valid = true;
+    best_.genes = x;
+    best_.eval = e;
+    best_.at_evaluation = evaluations_;
+    best_.at_seconds = sim_seconds_;
+  }
+  cache_.push_back({std::move(x), e.fitness, false});
+}
+
+// Budget stop "exact": the batch's candidates are counted in order while the budget lasts, so which of them count
+// depends only on their results, never on how many workers evaluated them or in what chunks. Answers come from
+// the journal first (a replayed step); the rest are evaluated whole while the budget is far, in chunks of the
+// evaluator's width near its end, so that little is simulated past it. Every result is journalled before it is
+// counted: when the budget runs out the step's work is kept for the resume that replays the step.
+void Ledger::evaluate_counted(std::vector<Genes>& batch, double bar) {
+  std::vector<std::optional<Evaluation>> res(batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i)
+    for (const Done& d : journal_)
+      if (same_bits(d.x, batch[i])) {
+        res[i] = d.eval;
+        break;
+      }
+  std::size_t next = 0;
+  while (next < batch.size()) {
+    for (; next < batch.size() && res[next]; ++next) {
+      if (sim_seconds_ >= budget_) throw BudgetSpent{};
+      count(batch[next], *res[next]);
+    }
+    if (next == batch.size()) break;
+    if (sim_seconds_ >= budget_) throw BudgetSpent{};
+    std::vector<std::size_t> todo;
+    for (std::size_t i = next; i < batch.size(); ++i)
+      if (!res[i]) todo.push_back(i);
+    // far from the end (every candidate at three times its nominal cost still fits): all at once
+    const bool far = sim_seconds_ + 3.0 * problem_.sim_seconds * static_cast<double>(todo.size()) < budget_;
+    if (!far) todo.resize(std::min<std::size_t>(todo.size(), std::max(1u, evaluator_.concurrency())));
+    std::vector<Genes> chunk;
+    for (std::size_t i : todo) chunk.push_back(batch[i]);
+    std::vector<Evaluation> got = evaluator_.evaluate(chunk, bar);
+    if (got.size() != chunk.size())
+      throw std::runtime_error("optim: the evaluator returned " + std::to_string(got.size()) + " results for " +
+                               std::to_string(chunk.size()) + " candidates");
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      journal_.push_back({chunk[k], got[k]});
+      res[todo[k]] = std::move(got[k]);
+    }
+  }
+}
+
 std::vector<double> Ledger::evaluate(const std::vector<Genes>& xs) {
   std::vector<Genes> clipped;
   clipped.reserve(xs.size());
@@ -66,21 +121,15 @@ std::vector<double> Ledger::evaluate(const std::vector<Genes>& xs) {
   }
   if (!batch.empty()) {
     // the best before the batch, the same however many workers share it (fitness_given_best)
-    std::vector<Evaluation> res = evaluator_.evaluate(batch, best_.valid ? best_.eval.fitness : kNoBest);
-    if (res.size() != batch.size())
-      throw std::runtime_error("optim: the evaluator returned " + std::to_string(res.size()) +
-                               " results for " + std::to_string(batch.size()) + " candidates");
-    for (std::size_t i = 0; i < batch.size(); ++i) {
-      ++evaluations_;
-      sim_seconds_ += res[i].sim_seconds;
-      if (!best_.valid || res[i].fitness > best_.eval.fitness) {
-        best_.valid = true;
-        best_.genes = batch[i];
-        best_.eval = res[i];
-        best_.at_evaluation = evaluations_;
-        best_.at_seconds = sim_seconds_;
-      }
-      cache_.push_back({std::move(batch[i]), res[i].fitness, false});
+    const double bar = best_.valid ? best_.eval.fitness : kNoBest;
+    if (exact()) {
+      evaluate_counted(batch, bar);
+    } else {
+      std::vector<Evaluation> res = evaluator_.evaluate(batch, bar);
+      if (res.size() != batch.size())
+        throw std::runtime_error("optim: the evaluator returned " + std::to_string(res.size()) +
+                                 " results for " + std::to_string(batch.size()) + " candidates");
+      for (std::size_t i = 0; i < batch.size(); ++i) count(std::move(batch[i]), res[i]);
     }
   }
   std::vector<double> out;

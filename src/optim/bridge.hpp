@@ -8,6 +8,10 @@
 //    then for real, answering from a cache filled by one batch evaluation of the recorded candidates;
 //  - anything else is evaluated one candidate at a time.
 // Answers within one step are cached by exact genes (the fitness is pure), so asking twice costs nothing.
+// Under the budget stop "exact" the ledger counts candidates one by one in the order they were asked for and
+// throws BudgetSpent before counting one once the budget is spent; what the step evaluated is kept in a journal
+// that a resumed run answers from when it replays the step (docs/optimisers.md, "Budgets").
+#include <limits>
 #include <cstdint>
 #include <memory>
 #include <pagmo/population.hpp>
@@ -29,6 +33,24 @@ struct Best {
   Evaluation eval;
   std::uint64_t at_evaluation = 0;  ///< 1-based count of the evaluation that found it
   double at_seconds = 0;            ///< cumulative simulated seconds when it was found (s)
+};
+
+/// thrown by the ledger when the budget is spent inside a step (budget stop "exact"); the driver abandons the
+/// step. Deliberately not a std::exception, so that no handler for errors takes it for one.
+struct BudgetSpent {};
+
+/// a candidate evaluated in the step in flight
+struct Done {
+  Genes x;
+  Evaluation eval;
+};
+
+/// what a run has counted: the ledger's totals at a moment, to write or restore
+struct Totals {
+  std::uint64_t evaluations = 0;
+  double sim_seconds = 0;
+  Best best;
+  std::uint64_t unused_prefetch = 0;
 };
 
 class Ledger {
@@ -65,6 +87,23 @@ class Ledger {
     best_ = std::move(best);
     unused_prefetch_ = unused;
   }
+  Totals totals() const { return {evaluations_, sim_seconds_, best_, unused_prefetch_}; }
+
+  /// budget stop "exact": no candidate is counted once sim_seconds() has reached `seconds`; the default
+  /// (infinity) counts every candidate a step asks for, and the driver stops between steps
+  void set_budget(double seconds) { budget_ = seconds; }
+  bool exact() const { return budget_ < std::numeric_limits<double>::infinity(); }
+  /// the candidates counted since the last finished step, in the order they were counted: what a checkpoint
+  /// keeps of a step cut by the budget (those evaluated ahead of the cut are left out, since how many there are
+  /// depends on the number of workers)
+  const std::vector<Done>& counted_in_step() const { return counted_; }
+  /// answers for the step to be replayed, from the checkpoint of a run whose budget ran out inside it
+  void preload_journal(std::vector<Done> done) { journal_ = std::move(done); }
+  /// the step in flight is finished: its journal is no longer needed
+  void clear_journal() {
+    journal_.clear();
+    counted_.clear();
+  }
 
  private:
   struct Entry {
@@ -74,6 +113,8 @@ class Ledger {
   };
   Genes clip(const Genes& x) const;
   Entry* find(const Genes& x);
+  void count(Genes x, const Evaluation& e);
+  void evaluate_counted(std::vector<Genes>& batch, double bar);
 
   const Problem& problem_;
   BatchEvaluator& evaluator_;
@@ -84,6 +125,9 @@ class Ledger {
   double sim_seconds_ = 0;
   Best best_;
   std::uint64_t unused_prefetch_ = 0;
+  double budget_ = std::numeric_limits<double>::infinity();
+  std::vector<Done> journal_;  // every result of the step in flight (exact only), answers for a replay first
+  std::vector<Done> counted_;  // those counted (exact only)
 };
 
 /// the pagmo user-defined problem: bounds and name are serialised, the ledger is attached after loading

@@ -161,16 +161,16 @@ void only_keys(const json& j, const std::string& where, std::initializer_list<co
       damaged(source, where + (where.empty() ? "" : ".") + it.key() + " is not a checkpoint field");
 }
 // the best point: as many genes as the problem has, each inside its bounds (evaluate refuses any other)
-Genes genes_at(const json& j, const Problem& p, const std::string& source) {
+Genes genes_at(const json& j, const Problem& p, const std::string& source, const std::string& where = "best") {
   const json& a = j.at("genes");
   if (!a.is_array() || a.size() != p.dimension())
-    damaged(source, "best.genes is not an array of " + std::to_string(p.dimension()) + " numbers");
+    damaged(source, where + ".genes is not an array of " + std::to_string(p.dimension()) + " numbers");
   Genes g;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!a[i].is_number()) damaged(source, "best.genes[" + std::to_string(i) + "] is not a number");
+    if (!a[i].is_number()) damaged(source, where + ".genes[" + std::to_string(i) + "] is not a number");
     const double v = a[i].get<double>();
     if (!(v >= p.lower[i] && v <= p.upper[i]))
-      damaged(source, "best.genes[" + std::to_string(i) + "] = " + fmt(v) + " is outside [" + fmt(p.lower[i]) +
+      damaged(source, where + ".genes[" + std::to_string(i) + "] = " + fmt(v) + " is outside [" + fmt(p.lower[i]) +
                           ", " + fmt(p.upper[i]) + "]");
     g.push_back(v);
   }
@@ -247,6 +247,7 @@ class Run {
     options_ = detail::effective_options(settings_.algo, settings_.options);
     built_ = detail::build_algorithm(settings_.algo, settings_.options, settings_.seed, problem_);
     ledger_ = std::make_shared<detail::Ledger>(problem_, evaluator);
+    if (settings_.budget_stop == BudgetStop::exact) ledger_->set_budget(settings_.budget_seconds);
   }
 
   RunResult go(bool resume, const std::function<void(const Progress&)>& progress) {
@@ -273,27 +274,44 @@ class Run {
       std::filesystem::remove(dir_ / "log.csv", ec);
       write_file_atomic(dir_ / "log.csv", kLogHeader);
       const double least = static_cast<double>(built_.population) * problem_.sim_seconds;
-      if (settings_.note && settings_.budget_seconds < least)
+      if (settings_.note && settings_.budget_seconds < least && ledger_->exact())
+        settings_.note("the budget (" + format_duration(settings_.budget_seconds) + ") is less than one population (" +
+                       std::to_string(built_.population) + " evaluations, about " + format_duration(least) +
+                       " simulated at " + format_duration(problem_.sim_seconds) + " each): the run ends inside its "
+                       "initial population, with the best of the candidates it reached; a budget of " + fmt(least) +
+                       " s or more leaves time for the algorithm's own steps");
+      else if (settings_.note && settings_.budget_seconds < least)
         settings_.note("the budget (" + format_duration(settings_.budget_seconds) + ") is less than one population: " +
                        "its " + std::to_string(built_.population) + " evaluations come first whatever the budget, " +
                        "about " + format_duration(least) + " simulated at " + format_duration(problem_.sim_seconds) +
                        " each (re-runs at finer steps cost more, candidates rejected early less); a budget of " +
                        fmt(least) + " s or more is spent mostly on the algorithm's own steps");
-      initialise();
-      record_step(progress);
+      started_ = false;
     }
     RunStatus status = RunStatus::complete;
-    while (ledger_->sim_seconds() < settings_.budget_seconds) {
-      if (empty_steps_ >= kStallSteps) {
-        status = RunStatus::stalled;
-        break;
+    try {
+      if (!started_) {
+        at_start_ = ledger_->totals();
+        initialise();
+        started_ = true;
+        record_step(progress);
       }
-      if (g_stop) {
-        status = RunStatus::interrupted;
-        break;
+      while (ledger_->sim_seconds() < settings_.budget_seconds) {
+        if (empty_steps_ >= kStallSteps) {
+          status = RunStatus::stalled;
+          break;
+        }
+        if (g_stop) {
+          status = RunStatus::interrupted;
+          break;
+        }
+        at_start_ = ledger_->totals();
+        step();
+        record_step(progress);
       }
-      step();
-      record_step(progress);
+    } catch (const detail::BudgetSpent&) {  // only under BudgetStop::exact
+      record_cut(progress);
+      r.cut = true;
     }
     write_best(status, false);
     r.plotted = plot();
@@ -329,6 +347,7 @@ class Run {
     pop_ = pagmo::population(pagmo::problem{std::move(udp)}, 0u, seed32("pagmo population"));
     for (std::size_t i = 0; i < xs.size(); ++i) pop_.push_back(xs[i], {-f[i]});
     step_ = 0;
+    ledger_->clear_journal();
   }
 
   void step() {
@@ -344,10 +363,61 @@ class Run {
     } else {
       ledger_->begin_step(detail::Ledger::Mode::direct);
     }
-    pop_ = built_.algo.evolve(pop_);
+    // evolved on a copy: a step the budget cuts short (BudgetSpent) leaves the algorithm as the step found it,
+    // which is what the checkpoint holds and what a resume replays
+    pagmo::algorithm algo = built_.algo;
+    pop_ = algo.evolve(pop_);
+    built_.algo = std::move(algo);
     ledger_->end_step();
+    ledger_->clear_journal();
     ++step_;
     empty_steps_ = ledger_->evaluations() == before ? empty_steps_ + 1 : 0;
+  }
+
+  // The budget ran out inside a step (or the initial population). The step is abandoned: the algorithm and the
+  // population stay as the step found them, and the checkpoint holds the totals from before the step and the
+  // step's journal, so a resume replays the step from its answers (and a larger budget then continues it, to
+  // the result one run with that budget would have had). best.json and a last log row tell what was counted; the
+  // row is not among the checkpoint's log_rows, so a resume drops it.
+  void record_cut(const std::function<void(const Progress&)>& progress) {
+    const detail::Best& b = ledger_->best();
+    const double current = started_ ? -pop_.get_f()[pop_.best_idx()][0] : b.eval.fitness;
+    LogRow row{started_ ? step_ + 1 : 0, ledger_->evaluations(), ledger_->sim_seconds(), b.eval.fitness, current,
+               std::nullopt};
+    append_file_durably(dir_ / "log.csv", row.text());
+    write_best(RunStatus::complete, true);
+    write_file_atomic(dir_ / "checkpoint", started_ ? checkpoint_text(at_start_, true) : unstarted_checkpoint_text());
+    if (progress) {
+      Progress p;
+      p.fraction = 1;
+      p.step = row.step;
+      p.evaluations = row.evaluations;
+      p.sim_seconds = row.sim_seconds;
+      p.best_fitness = row.best;
+      p.current_fitness = current;
+      progress(p);
+    }
+  }
+
+  json journal_json() const {
+    json a = json::array();
+    for (const detail::Done& d : ledger_->counted_in_step())
+      a.push_back({{"genes", genes_json(d.x)},
+                   {"fitness", d.eval.fitness},
+                   {"info", d.eval.info},
+                   {"sim_seconds", d.eval.sim_seconds}});
+    return a;
+  }
+
+  // a run whose budget ran out inside its initial population: nothing but the candidates evaluated so far
+  std::string unstarted_checkpoint_text() const {
+    json j = {{"format", "modloco optimisation checkpoint"},
+              {"version", kCheckpointVersion},
+              {"identity", identity()},
+              {"budget_seconds", settings_.budget_seconds},
+              {"started", false},
+              {"partial", journal_json()}};
+    return j.dump(1) + "\n";
   }
 
   std::optional<double> temperature() const {
@@ -363,7 +433,7 @@ class Run {
     append_file_durably(dir_ / "log.csv", row.text());
     ++log_rows_;
     write_best(RunStatus::complete, true);
-    write_file_atomic(dir_ / "checkpoint", checkpoint_text());
+    write_file_atomic(dir_ / "checkpoint", checkpoint_text(ledger_->totals(), false));
     if (progress) {
       Progress p;
       p.fraction = std::min(1.0, ledger_->sim_seconds() / settings_.budget_seconds);
@@ -377,7 +447,7 @@ class Run {
     }
   }
 
-  json identity() const {
+  json base_identity() const {
     json o = json::object();
     for (const auto& [k, v] : options_) o[k] = v;
     return {{"algo", settings_.algo},
@@ -388,24 +458,31 @@ class Run {
             {"problem_signature", problem_signature(problem_)},
             {"initial", settings_.initial.empty() ? std::string() : hex(hash_doubles(settings_.initial, 0))}};
   }
+  // the budget rule joins the identity only when it is "exact", so that the files of "step" runs are as before
+  json identity() const {
+    json j = base_identity();
+    if (settings_.budget_stop == BudgetStop::exact) j["budget_stop"] = budget_stop_name(settings_.budget_stop);
+    return j;
+  }
 
-  std::string checkpoint_text() const {
+  // `t`: the totals to write (those of the last finished step); `cut`: with the journal of the step in flight
+  std::string checkpoint_text(const detail::Totals& t, bool cut) const {
     std::ostringstream ss;
     {
       boost::archive::text_oarchive oa(ss);
       oa << built_.algo;
       oa << pop_;
     }
-    const detail::Best& b = ledger_->best();
+    const detail::Best& b = t.best;
     json j = {{"format", "modloco optimisation checkpoint"},
               {"version", kCheckpointVersion},
               {"identity", identity()},
               {"budget_seconds", settings_.budget_seconds},
               {"step", step_},
               {"empty_steps", empty_steps_},
-              {"evaluations", ledger_->evaluations()},
-              {"sim_seconds", ledger_->sim_seconds()},
-              {"unused_prefetch", ledger_->unused_prefetch()},
+              {"evaluations", t.evaluations},
+              {"sim_seconds", t.sim_seconds},
+              {"unused_prefetch", t.unused_prefetch},
               {"log_rows", log_rows_},
               {"best",
                {{"genes", genes_json(b.genes)},
@@ -416,6 +493,7 @@ class Run {
                 {"at_seconds", b.at_seconds}}},
               {"pagmo", ss.str()},
               {"pagmo_check", hex(fnv1a(ss.str()))}};
+    if (cut) j["partial"] = journal_json();
     return j.dump(1) + "\n";
   }
 
@@ -428,20 +506,30 @@ class Run {
       if (j.at("version") != kCheckpointVersion)
         throw OutputDirError(source + ": checkpoint version " + j.at("version").dump() +
                                  ", this build reads " + std::to_string(kCheckpointVersion));
+      check_identity(j.at("identity"), source);
+      if (j.contains("started")) {  // the budget ran out inside the initial population
+        only_keys(j, "", {"format", "version", "identity", "budget_seconds", "started", "partial"}, source);
+        if (j.at("started") != false) damaged(source, "started is not false");
+        if (!(seconds_at(j, "budget_seconds", source) > 0)) damaged(source, "budget_seconds is not positive");
+        ledger_->preload_journal(journal_at(j.at("partial"), source));
+        started_ = false;
+        step_ = empty_steps_ = log_rows_ = 0;
+        return;
+      }
       // Boost sizes a vector by the count it reads before it finds the elements missing, so a damaged count
       // costs memory and time up to the count; the archive is read only if it is the text this program wrote
       const std::string archive = j.at("pagmo").get<std::string>();
       if (j.at("pagmo_check").get<std::string>() != hex(fnv1a(archive)))
         damaged(source, "the pagmo archive does not match its check (the file was changed after it was written)");
-      only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
-                        "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check"}, source);
-      const json mine = identity();
-      const json& theirs = j.at("identity");
-      for (auto it = mine.begin(); it != mine.end(); ++it)
-        if (!theirs.contains(it.key()) || theirs.at(it.key()) != it.value())
-          throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
-                                      (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
-                                      ", this run's is " + it.value().dump());
+      if (j.contains("partial")) {
+        only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
+                          "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check", "partial"},
+                  source);
+        ledger_->preload_journal(journal_at(j.at("partial"), source));
+      } else {
+        only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
+                          "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check"}, source);
+      }
       if (!(seconds_at(j, "budget_seconds", source) > 0)) damaged(source, "budget_seconds is not positive");
       step_ = count_at(j, "step", source);
       empty_steps_ = count_at(j, "empty_steps", source);
@@ -488,6 +576,35 @@ class Run {
     if (!udp) throw OutputDirError(source + ": the checkpoint's population is not a modloco problem");
     udp->attach(ledger_);
     check_population(source);
+  }
+
+  void check_identity(const json& theirs, const std::string& source) const {
+    const json mine = identity();
+    if (!theirs.is_object()) damaged(source, "identity is not an object");
+    for (auto it = mine.begin(); it != mine.end(); ++it)
+      if (!theirs.contains(it.key()) || theirs.at(it.key()) != it.value())
+        throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
+                                    (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
+                                    ", this run's is " + it.value().dump());
+    if (theirs.contains("budget_stop") && !mine.contains("budget_stop"))
+      throw std::invalid_argument(source + ": cannot resume: the checkpoint's budget_stop is " +
+                                  theirs.at("budget_stop").dump() + ", this run's is \"step\" (--budget-stop)");
+  }
+
+  // the candidates a cut step evaluated, each as the ledger journalled it
+  std::vector<detail::Done> journal_at(const json& a, const std::string& source) const {
+    if (!a.is_array()) damaged(source, "partial is not an array");
+    if (settings_.budget_stop != BudgetStop::exact) damaged(source, "partial in a run whose budget stop is step");
+    std::vector<detail::Done> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string where = "partial[" + std::to_string(i) + "]";
+      only_keys(a[i], where, {"genes", "fitness", "info", "sim_seconds"}, source);
+      if (!a[i].at("info").is_string()) damaged(source, where + ".info is not a string");
+      out.push_back({genes_at(a[i], problem_, source, where),
+                     {finite_at(a[i], "fitness", source), a[i].at("info").get<std::string>(),
+                      seconds_at(a[i], "sim_seconds", source)}});
+    }
+    return out;
   }
 
   // the archive's population must be of this run's problem and algorithm: pagmo and the algorithms trust it
@@ -547,6 +664,10 @@ class Run {
       throw OutputDirError(p.string() + ": not a modloco optimisation log");
     // the checkpoint is written after its step's row, so that row's best (written as fmt writes it) is the
     // checkpoint's best: a best.fitness edited alone (1e308) is refused rather than reported as found
+    if (log_rows_ == 0) {  // a run cut inside its initial population: the header alone
+      if (pos != text.size()) write_file_atomic(p, text.substr(0, pos));
+      return;
+    }
     const std::size_t last = text.rfind('\n', pos - 2) + 1;
     std::string best_field;
     std::size_t field_start = last;
@@ -610,6 +731,8 @@ class Run {
   std::uint64_t step_ = 0;
   std::uint64_t empty_steps_ = 0;
   std::uint64_t log_rows_ = 0;
+  bool started_ = true;     // the initial population has been evaluated (false: cut inside it, or not yet)
+  detail::Totals at_start_; // the ledger's totals when the step in flight began
 };
 
 }  // namespace
@@ -619,6 +742,14 @@ RunResult run_optimisation(const Problem& problem, BatchEvaluator& evaluator, co
                            const std::function<void(const Progress&)>& progress) {
   Run run(problem, evaluator, settings, out_dir);
   return run.go(resume, progress);
+}
+
+const char* budget_stop_name(BudgetStop b) { return b == BudgetStop::exact ? "exact" : "step"; }
+
+BudgetStop parse_budget_stop(std::string_view name) {
+  if (name == "step") return BudgetStop::step;
+  if (name == "exact") return BudgetStop::exact;
+  throw std::invalid_argument("optim: budget stop '" + std::string(name) + "' is not \"step\" or \"exact\"");
 }
 
 double minimum_budget(const Problem& problem, const Settings& settings) {

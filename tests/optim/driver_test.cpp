@@ -84,7 +84,7 @@ TEST(OptimDriver, EveryAlgorithmImprovesOnASurrogate) {
     EXPECT_GE(r.sim_seconds, s.budget_seconds);
     EXPECT_EQ(r.unused_prefetch, 0u) << "prefetched candidates that were never asked for";
     const auto rows = csv_rows(dir / "log.csv");
-    ASSERT_EQ(rows.size(), r.steps + 1);
+    ASSERT_EQ(rows.size(), r.steps + 1 + (r.cut ? 1 : 0));  // a budget cut inside a step adds that step's row
     const double first = column(rows.front(), 3), last = column(rows.back(), 3);
     EXPECT_EQ(last, r.best.fitness);
     // the error (distance to the optimum, squared) at least halves from the best of the starting point(s)
@@ -279,8 +279,9 @@ TEST(OptimDriver, LogRowsCountEvaluationsTimeAndTemperature) {
   const fs::path dir = fresh_dir("rows");
   SerialEvaluator ev(p);
   std::vector<Progress> seen;
-  const RunResult r = run_optimisation(p, ev, make_settings("sa", 100 * 20.0), dir, false,
-                                       [&](const Progress& g) { seen.push_back(g); });
+  Settings s = make_settings("sa", 100 * 20.0);
+  s.budget_stop = BudgetStop::step;  // whole levels (the cut of "exact" is OptimBudget's)
+  const RunResult r = run_optimisation(p, ev, s, dir, false, [&](const Progress& g) { seen.push_back(g); });
   const auto rows = csv_rows(dir / "log.csv");
   ASSERT_EQ(rows.size(), 5u);  // the start point, then 4 levels of 25 evaluations
   ASSERT_EQ(seen.size(), 5u);
@@ -519,12 +520,24 @@ TEST(OptimDriver, ProgressFigureNamesTheFitnessUnit) {
   fs::remove_all(dir);
 }
 
-// issue 22, item 17: the initial population is evaluated whole, so a budget below it is overshot; the caller is told
-// before the first evaluation, with the least the run will spend, and the run is otherwise unchanged
+// issue 22, item 17: under the budget stop "step" the initial population is evaluated whole, so a budget below it
+// is overshot; the caller is told before the first evaluation, with the least the run will spend, and the run is
+// otherwise unchanged. Under "exact" the note says the run ends inside the population.
 TEST(OptimBudget, ABudgetBelowOnePopulationIsNotedWithTheMinimum) {
   const Problem p = sphere(3);  // 20 simulated seconds an evaluation
   Settings s = make_settings("cmaes", 30);
   s.options["population"] = "8";
+  {
+    std::vector<std::string> exact_notes;
+    s.note = [&](const std::string& what) { exact_notes.push_back(what); };
+    const fs::path d = fresh_dir("budget_note_exact");
+    SerialEvaluator e(p);
+    run_optimisation(p, e, s, d, false);
+    ASSERT_EQ(exact_notes.size(), 1u);
+    EXPECT_NE(exact_notes[0].find("ends inside its initial population"), std::string::npos) << exact_notes[0];
+    fs::remove_all(d);
+  }
+  s.budget_stop = BudgetStop::step;
   EXPECT_EQ(minimum_budget(p, s), 8 * 20.0);
   std::vector<std::string> notes;
   s.note = [&](const std::string& what) { notes.push_back(what); };
@@ -544,4 +557,108 @@ TEST(OptimBudget, ABudgetBelowOnePopulationIsNotedWithTheMinimum) {
   run_optimisation(p, ev, s, dir, false);
   EXPECT_TRUE(notes.empty());
   fs::remove_all(dir);
+}
+
+// issue 22, item 17: under the default budget stop ("exact") a run stops at the first candidate it would count once
+// the budget is spent, inside the initial population or a generation; "step" keeps the rule of before (a step is
+// never cut, the initial population is evaluated whole)
+TEST(OptimBudget, AnExactBudgetStopsInsideTheFirstPopulationAndStepFinishesIt) {
+  const Problem p = sphere(3);  // 20 simulated seconds an evaluation
+  Settings s = make_settings("cmaes", 30);
+  s.options["population"] = "8";
+  EXPECT_EQ(s.budget_stop, BudgetStop::exact);
+  const fs::path dir = fresh_dir("budget_exact");
+  SerialEvaluator ev(p);
+  const RunResult r = run_optimisation(p, ev, s, dir, false);
+  EXPECT_TRUE(r.cut);
+  EXPECT_EQ(r.evaluations, 2u);  // counted at 0 s and at 20 s; the third would start at 40 s > 30 s
+  EXPECT_EQ(r.sim_seconds, 40.0);
+  EXPECT_EQ(r.steps, 0u);
+  const auto rows = csv_rows(dir / "log.csv");
+  ASSERT_EQ(rows.size(), 1u);  // the cut's row: step 0, two evaluations
+  EXPECT_EQ(column(rows[0], 1), 2.0);
+  const json best = json::parse(slurp(dir / "best.json"));
+  EXPECT_EQ(best.at("status"), "complete");
+  EXPECT_EQ(best.at("sim_seconds").get<double>(), 40.0);
+  EXPECT_EQ(best.at("fitness").get<double>(), r.best.fitness);
+  fs::remove_all(dir);
+  s.budget_stop = BudgetStop::step;
+  const RunResult whole = run_optimisation(p, ev, s, dir, false);
+  EXPECT_FALSE(whole.cut);
+  EXPECT_EQ(whole.sim_seconds, 160.0);
+  fs::remove_all(dir);
+}
+
+// A run cut by its budget and resumed with a larger one ends with the files of one run given the larger budget;
+// resumed with its own budget it changes nothing; neither depends on the number of worker processes. For each way
+// an algorithm meets the ledger: a batch per generation (ga), record and replay (cmaes), one candidate at a time
+// (sa), and random search's draws.
+TEST(OptimBudget, ACutRunResumedWithALargerBudgetEndsLikeOneRunGivenIt) {
+  const Problem p = rastrigin(4);  // 20 simulated seconds an evaluation
+  for (const std::string algo : {"ga", "cmaes", "sa", "random"}) {
+    SCOPED_TRACE(algo);
+    Settings s = make_settings(algo, 60 * 20.0, 3);
+    if (algo == "ga") s.options = {{"population", "12"}, {"children", "8"}, {"parents", "4"}};
+    if (algo == "random") s.options = {{"batch", "4"}};
+    const fs::path ref = fresh_dir("cut_ref_" + algo), dir = fresh_dir("cut_" + algo),
+                   two = fresh_dir("cut_two_" + algo);
+    SerialEvaluator ev(p);
+    run_optimisation(p, ev, s, ref, false);
+    // the small budget: two evaluations into the last step of the reference run that has three or more
+    const auto rows = csv_rows(ref / "log.csv");
+    double small = -1;
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      if (column(rows[k], 1) - column(rows[k - 1], 1) >= 3 && column(rows[k], 2) < s.budget_seconds)
+        small = column(rows[k - 1], 2) + 1.5 * 20.0;
+    ASSERT_GT(small, 0) << "no step of three evaluations";
+    const double large = s.budget_seconds;
+    s.budget_seconds = small;
+    const RunResult cut = run_optimisation(p, ev, s, dir, false);
+    EXPECT_TRUE(cut.cut);
+    EXPECT_EQ(cut.sim_seconds, small + 10.0);  // the second evaluation of the step was the last counted
+    {  // two workers: the same files
+      auto ev2 = make_local_evaluator(p, 2);
+      run_optimisation(p, *ev2, s, two, false);
+      EXPECT_EQ(outcome(dir).log, outcome(two).log);
+      EXPECT_EQ(outcome(dir).best, outcome(two).best);
+      // the checkpoint's cut step too (pagmo's archive of cmaes holds uninitialised scratch: not compared)
+      json c1 = json::parse(slurp(dir / "checkpoint")), c2 = json::parse(slurp(two / "checkpoint"));
+      ASSERT_TRUE(c1.contains("partial"));
+      EXPECT_EQ(c1.at("partial").size(), 2u);
+      for (json* c : {&c1, &c2}) c->erase("pagmo"), c->erase("pagmo_check");
+      EXPECT_EQ(c1, c2);
+    }
+    const Outcome at_cut = outcome(dir);
+    const RunResult same = run_optimisation(p, ev, s, dir, true);
+    EXPECT_TRUE(same.cut);
+    EXPECT_EQ(at_cut.log, outcome(dir).log);
+    EXPECT_EQ(at_cut.best, outcome(dir).best);
+    s.budget_seconds = large;
+    run_optimisation(p, ev, s, dir, true);
+    // best.json records the budget it was given, which is the larger one in both
+    EXPECT_EQ(outcome(ref).log, outcome(dir).log);
+    EXPECT_EQ(outcome(ref).best, outcome(dir).best);
+    fs::remove_all(ref);
+    fs::remove_all(dir);
+    fs::remove_all(two);
+  }
+}
+
+TEST(OptimBudget, ARunResumesOnlyUnderTheBudgetStopItStartedWith) {
+  const Problem p = sphere(3);
+  Settings s = make_settings("random", 10 * 20.0 + 1);
+  const fs::path dir = fresh_dir("budget_rule");
+  SerialEvaluator ev(p);
+  run_optimisation(p, ev, s, dir, false);
+  s.budget_stop = BudgetStop::step;
+  s.budget_seconds *= 2;
+  EXPECT_NE(message_of([&] { run_optimisation(p, ev, s, dir, true); }).find("budget_stop"), std::string::npos);
+  fs::remove_all(dir);
+  run_optimisation(p, ev, s, dir, false);
+  s.budget_stop = BudgetStop::exact;
+  EXPECT_NE(message_of([&] { run_optimisation(p, ev, s, dir, true); }).find("budget_stop"), std::string::npos);
+  fs::remove_all(dir);
+  EXPECT_EQ(parse_budget_stop("exact"), BudgetStop::exact);
+  EXPECT_EQ(parse_budget_stop("step"), BudgetStop::step);
+  EXPECT_THROW(parse_budget_stop("soon"), std::invalid_argument);
 }

@@ -14,10 +14,23 @@
 
 namespace modloco::optim {
 
+/// when a run stops for its budget (docs/optimisers.md, "Budgets")
+enum class BudgetStop {
+  step,   ///< between steps: a step (generation, level) begun inside the budget is finished, so a run overshoots
+          ///< by up to one step, and the initial population is evaluated whole
+  exact   ///< at the first candidate counted once the budget is spent, inside a step or the initial population;
+          ///< the step's evaluations are kept in the checkpoint and a resume replays the step from them
+};
+/// "step" or "exact"
+const char* budget_stop_name(BudgetStop b);
+/// the inverse of budget_stop_name; throws std::invalid_argument for anything else
+BudgetStop parse_budget_stop(std::string_view name);
+
 struct Settings {
   std::string algo = "sa";    ///< algorithm name (optim/algorithms.hpp), e.g. "ga", "cmaes"
   std::uint64_t seed = 1;     ///< every random stream of the run derives from it
   double budget_seconds = 0;  ///< simulated seconds to spend (s), > 0; see parse_budget
+  BudgetStop budget_stop = BudgetStop::exact;  ///< part of a run's identity: a resume must use the same rule
   std::map<std::string, std::string>
       options;                   ///< algorithm options, e.g. {"population", "50"}; unknown refused
   Genes initial;                 ///< optional start: the first individual (the start point of
@@ -64,6 +77,8 @@ struct RunResult {
   std::uint64_t unused_prefetch = 0;  ///< candidates evaluated ahead that the algorithm never asked for
   bool plotted = false;               ///< false when gnuplot is missing or failed (the .gp script is left)
   std::string lock_note;              ///< "took over the lock left by ..." when a dead run's lock was taken over
+  bool cut = false;                   ///< BudgetStop::exact: the budget ran out inside a step (or the initial
+                                      ///< population); `steps` counts the finished steps only
 };
 
 /// Run `settings.algo` on `problem`, evaluating through `evaluator` (which must evaluate the same problem),
