@@ -65,6 +65,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (peek.is_object()) {
     if (auto id = peek.find("identity"); id != peek.end() && id->is_object()) {
       if (auto a = id->find("algo"); a != id->end() && a->is_string()) settings.algo = a->get<std::string>();
+      // checkpoints name the budget stop only when it is "exact"
+      settings.budget_stop = optim::BudgetStop::step;
+      if (auto b = id->find("budget_stop"); b != id->end() && *b == "exact") settings.budget_stop = optim::BudgetStop::exact;
       if (auto sd = id->find("seed"); sd != id->end() && sd->is_number_unsigned()) settings.seed = sd->get<std::uint64_t>();
       if (auto o = id->find("options"); o != id->end() && o->is_object())
         for (const auto& [k, v] : o->items())

@@ -111,7 +111,7 @@ def gaits(scenario=None, out=None, threads=0, plot=True):
 
 
 def optimise(group, out, scenario=None, algo="sa", budget="600s", seed=1, encoding=None, options=None, jobs=1,
-             resume=False, initial=None, progress=None):
+             resume=False, initial=None, progress=None, budget_stop="exact"):
     """Learn a gait for a group off-line (`modloco optimise`, docs/optimisers.md).
 
     group: a group file, any world file (its largest group) or a shipped group by name ('chain4').
@@ -119,13 +119,14 @@ def optimise(group, out, scenario=None, algo="sa", budget="600s", seed=1, encodi
     algo: 'sa', 'random', 'ga', 'ga-phase', 'cmaes', ... ; budget: simulated seconds (a number) or text ('20m').
     encoding: 'network', 'phase', 'harmonic' (None: the algorithm's default); options: {name: value} as --option.
     jobs: worker processes (results do not depend on it); initial: start genes in [0, 1].
+    budget_stop: 'exact' stops at the budget, inside a step if need be; 'step' finishes the step (--budget-stop).
     progress: called with a dict (fraction, step, evaluations, sim_seconds, best_fitness, current_fitness).
     Returns the run (status, steps, evaluations, sim_seconds, best_genes, best: the evaluation with every honesty
     check, ...), 'log' (log.csv as arrays) and 'best_json' (best.json)."""
     import json
     r = _core._optimise(preset("groups", os.fspath(group)), scenario, os.fspath(out), algo, budget, seed,
                         encoding or "", {k: str(v) for k, v in (options or {}).items()}, jobs, resume,
-                        list(initial) if initial is not None else [], progress)
+                        list(initial) if initial is not None else [], progress, budget_stop)
     r["log"] = read_log(os.path.join(out, "log.csv"))
     with open(os.path.join(out, "best.json")) as f:
         r["best_json"] = json.load(f)

@@ -180,7 +180,8 @@ py::dict run_dict(const optim::RunResult& r) {
 py::dict optimise_py(const std::string& group, const py::object& scenario, const std::string& out,
                      const std::string& algo, const py::object& budget, std::uint64_t seed,
                      const std::string& encoding, const std::map<std::string, std::string>& options, unsigned jobs,
-                     bool resume, const std::vector<double>& initial, const py::object& progress) {
+                     bool resume, const std::vector<double>& initial, const py::object& progress,
+                     const std::string& budget_stop) {
   OptimiseSettings o;
   o.scenario = scenario_arg(scenario);
   o.group = group;
@@ -195,6 +196,11 @@ py::dict optimise_py(const std::string& group, const py::object& scenario, const
   o.optimiser.algo = algo;
   o.optimiser.seed = seed;
   o.optimiser.budget_seconds = budget_arg(budget, "budget");
+  try {
+    o.optimiser.budget_stop = optim::parse_budget_stop(budget_stop);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("budget_stop", 0, budget_stop, e.what());
+  }
   o.optimiser.options = options;
   o.optimiser.initial = initial;
   o.out = out;
@@ -388,7 +394,7 @@ void bind_experiments(py::module_& m) {
   m.def("_gaits", &gaits_py, py::arg("scenario"), py::arg("out"), py::arg("threads"), py::arg("plot"));
   m.def("_optimise", &optimise_py, py::arg("group"), py::arg("scenario"), py::arg("out"), py::arg("algo"),
         py::arg("budget"), py::arg("seed"), py::arg("encoding"), py::arg("options"), py::arg("jobs"),
-        py::arg("resume"), py::arg("initial"), py::arg("progress"));
+        py::arg("resume"), py::arg("initial"), py::arg("progress"), py::arg("budget_stop"));
   m.def("_evaluate", &evaluate_py, py::arg("params"), py::arg("group"), py::arg("overrides"),
         py::arg("shipped_groups"));
   m.def("_evaluate_genes", &evaluate_genes_py, py::arg("group"), py::arg("genes"), py::arg("encoding"),

@@ -253,7 +253,7 @@ TEST(DemoCliInput, SaysSoWhenNoGroupFormsAndStillWritesTheReplay) {
 
 TEST(DemoCliInput, RefusesBadOptionsWithExitCode2AndWritesNothing) {
   const fs::path d = scratch("demo_cli_input", "x");
-  for (const std::string bad : {"--modules 0", "--modules many", "--time -5", "--budget soon", "--budget 0",
+  for (const std::string bad : {"--modules 0", "--modules many", "--time -5", "--budget soon", "--budget 0", "--budget-stop soon",
                                 "--algo nope", "--jobs 0", "--jobs -1", "--set no.such_key=1",
                                 "--learn sometimes", "--learn online --algo sa", "--learn online --window 0",
                                 "--config /nonexistent.toml", "--seed x", "--bogus"}) {

@@ -72,6 +72,7 @@ TEST(OptimiseCli, BadArgumentsExitTwoWithAMessage) {
   } cases[] = {{"--algo nosuch", "nosuch"},
                {"--budget 5x", "5x"},
                {"--budget -3s", "-3s"},
+               {"--budget-stop soon", "--budget-stop"},
                {"--encoding legs", "legs"},
                {"--option nosuch=1", "nosuch"},
                {"--jobs 0", "jobs"},
@@ -85,4 +86,23 @@ TEST(OptimiseCli, BadArgumentsExitTwoWithAMessage) {
   }
   const Result missing = run("optimise --group /nonexistent.json --out " + (dir / "m").string());
   EXPECT_EQ(missing.code, 2) << missing.output;
+}
+
+// issue 22, item 17: the budget is kept (the run ends at the first evaluation past it, inside CMA-ES's first
+// population here), and --budget-stop step keeps the old rule, which evaluates that population whole
+TEST(OptimiseCli, TheBudgetIsKeptUnlessStepIsAsked) {
+  const std::string args = "optimise --group " + kGroup + " --algo cmaes --budget 10s --seed 4" + kShort;
+  const fs::path exact = scratch("budget_exact"), step = scratch("budget_step");
+  const Result a = run(args + " --out " + exact.string());
+  ASSERT_EQ(a.code, 0) << a.output;
+  EXPECT_NE(a.output.find("stopped at the budget inside a step"), std::string::npos) << a.output;
+  const auto ja = nlohmann::json::parse(slurp(exact / "best.json"));
+  const double spent = ja.at("sim_seconds").get<double>();
+  EXPECT_GE(spent, 10.0);
+  EXPECT_LT(spent, 10.0 + 3 * 3.0 + 1e-9) << "more than one evaluation past the budget";
+  const Result b = run(args + " --budget-stop step --out " + step.string());
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto jb = nlohmann::json::parse(slurp(step / "best.json"));
+  EXPECT_GT(jb.at("evaluations").get<int>(), ja.at("evaluations").get<int>());
+  EXPECT_EQ(jb.at("steps").get<int>(), 0);  // the first population, whole
 }
