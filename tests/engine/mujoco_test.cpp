@@ -88,6 +88,55 @@ TEST(MujocoEngine, AGroupAtRestStaysAtRestOnBothEngines) {
   }
 }
 
+namespace {
+struct Drop {
+  double touch = -1;   // time of the first ground contact (s)
+  double bounce = 0;   // highest rise of the centre of mass above its lowest point since the first contact (m)
+  double rest = 0;     // centre of mass height at the end (m)
+  double speed = 0;    // fastest body at the end (m/s)
+};
+// chain4 lifted by `height` and let fall with its joints held, for `duration` s
+Drop drop(const std::string& engine, double height, double duration) {
+  WorldState g = chain(4);
+  for (ModuleState& m : g.modules)
+    for (BodyState& b : m.bodies) b.pose.pos[2] += height;
+  World w(moving(engine), g);
+  hold(w, g);
+  Drop d;
+  double low = 1e9;
+  while (w.time() < duration - 1e-9) {
+    w.step();
+    const double z = w.centre_of_mass()[2];
+    if (d.touch < 0 && w.contact_stats().ground_box_pairs > 0) d.touch = w.time();
+    if (d.touch < 0) continue;
+    low = std::min(low, z);
+    d.bounce = std::max(d.bounce, z - low);
+  }
+  d.rest = w.centre_of_mass()[2];
+  d.speed = top_speed(w);
+  return d;
+}
+}  // namespace
+
+// chain4 dropped from 3 cm with its joints held lands and comes to rest at its resting height on both engines;
+// the impact does not launch it (MuJoCo's servos once threw it 0.5 m up)
+TEST(MujocoEngine, ADroppedGroupLandsAndRestsOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  double rest[2];
+  int k = 0;
+  for (const char* e : {"ode", "mujoco"}) {
+    const Drop d = drop(e, 0.03, 1.0);
+    EXPECT_GT(d.touch, 0) << e;
+    EXPECT_LT(d.bounce, 5e-3) << e;
+    EXPECT_LT(d.speed, 5e-3) << e;
+    rest[k++] = d.rest;
+    RecordProperty(std::string(e) + "_drop", "touch " + std::to_string(1000 * d.touch) + " ms, bounce " +
+                                                  std::to_string(1000 * d.bounce) + " mm, rest " +
+                                                  std::to_string(1000 * d.rest) + " mm");
+  }
+  EXPECT_NEAR(rest[0], rest[1], 1e-3) << "resting heights";
+}
+
 
 
 
