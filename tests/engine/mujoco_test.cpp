@@ -62,7 +62,7 @@ TEST(MujocoEngine, TheGroupHasTheSameMassesBodiesAndPoses) {
     for (Part p : {Part::long_part, Part::short_part})
       EXPECT_LT(norm(mj.body(m, p).pose.pos - ode.body(m, p).pose.pos), 0.02) << "module " << m;
   }
-  EXPECT_NE(mujoco_model_xml(detail::engine_of(mj)).find("<velocity"), std::string::npos);
+  EXPECT_NE(mujoco_model_xml(detail::engine_of(mj)).find("<equality><joint"), std::string::npos);
 }
 
 // the group standing with its joints held: on both engines it stays where it is and at rest
@@ -119,7 +119,8 @@ Drop drop(const std::string& engine, double height, double duration) {
 }  // namespace
 
 // chain4 dropped from 3 cm with its joints held lands and comes to rest at its resting height on both engines;
-// the impact does not launch it (MuJoCo's servos once threw it 0.5 m up)
+// the impact does not launch it. (With the motors as velocity servos, MuJoCo threw it 0.11 m up within the second and
+// it kept bouncing: docs/mujoco.md, "Motors")
 TEST(MujocoEngine, ADroppedGroupLandsAndRestsOnBothEngines) {
   if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
   double rest[2];
@@ -127,14 +128,14 @@ TEST(MujocoEngine, ADroppedGroupLandsAndRestsOnBothEngines) {
   for (const char* e : {"ode", "mujoco"}) {
     const Drop d = drop(e, 0.03, 1.0);
     EXPECT_GT(d.touch, 0) << e;
-    EXPECT_LT(d.bounce, 5e-3) << e;
+    EXPECT_LT(d.bounce, 3e-3) << e;  // ODE 1.1 mm
     EXPECT_LT(d.speed, 5e-3) << e;
     rest[k++] = d.rest;
     RecordProperty(std::string(e) + "_drop", "touch " + std::to_string(1000 * d.touch) + " ms, bounce " +
                                                   std::to_string(1000 * d.bounce) + " mm, rest " +
                                                   std::to_string(1000 * d.rest) + " mm");
   }
-  EXPECT_NEAR(rest[0], rest[1], 1e-3) << "resting heights";
+  EXPECT_NEAR(rest[0], rest[1], 5e-4) << "resting heights";
 }
 
 

@@ -58,7 +58,7 @@ struct Node {
   Vec3 anchor{0, 0, 0};        // the hinges' common point in the part's frame (m)
   double range = 0;            // hinge stops, +- (rad)
   double frictionloss = 0;     // dock: the holding torque (N m), 0 for a module joint
-  bool motor = false;          // the module's joint: two velocity servos
+  bool motor = false;          // the module's joint: two motors (joint equalities)
   double sign = 1;             // the module joint's angle of an axis is sign times its hinge's coordinate
   bool reversed = false;       // the long part hangs from the short one: hinges pitch then yaw
   std::vector<int> children;
@@ -127,24 +127,26 @@ class MujocoEngine final : public Engine {
   double motor_torque(int m, int axis) const override {
     build();
     const Node& n = nodes[joint_node.at(m)];
-    return n.sign * data->actuator_force[actuator_of(m, axis)];
+    return n.sign * torque.at(m).at(axis);
   }
   double wheel_rate(int, int) const override { return 0; }
   bool touches_ground(int m, Part p) const override { return on_ground.at(m).at(static_cast<int>(p)); }
   bool touches_module(int m, Part p) const override { return on_module.at(m).at(static_cast<int>(p)); }
 
-  // ODE's joint motor is a velocity constraint kp (target - angle) bounded by motor_fmax; here a velocity servo
-  // towards the same speed, its force clamped to the same bound (docs/mujoco.md, "Motors")
+  // ODE's joint motor is a velocity constraint kp (target - angle) bounded by motor_fmax; here a joint equality
+  // constraint with the same law (xml()), switched off when passive. MuJoCo's equalities have no force bound, so
+  // motor_fmax is not applied (docs/mujoco.md, "Motors")
   void actuate(int m, const Actuation& a) override {
     build();
-    const double fmax = a.passive ? 0.0 : sc.module.motor_fmax;
     for (int axis = 0; axis < 2; ++axis) {
-      const int k = actuator_of(m, axis);
-      mjm->actuator_forcerange[2 * k] = -fmax;
-      mjm->actuator_forcerange[2 * k + 1] = fmax;
-      // the servo acts on the hinge's own coordinate, whose sign the module joint may flip (reversed)
-      const double speed = a.passive ? 0.0 : sc.module.kp * (a.target[axis] - joint_angle(m, axis));
-      data->ctrl[k] = nodes[joint_node[m]].sign * speed;
+      const int e = actuator_of(m, axis);
+      const mjtByte on = a.passive ? 0 : 1;
+      if (mjm->eq_active[e] != on) {
+        mjm->eq_active[e] = on;
+        rows_stale = true;  // the step's constraint rows were made by mj_step1 without (or with) this one
+      }
+      // the target in the hinge's own coordinate, whose sign the module joint may flip (reversed)
+      mjm->eq_data[mjNEQDATA * e] = nodes[joint_node[m]].sign * a.target[axis];
     }
   }
   double wheel_command(int, int) const override { return 0; }
@@ -193,7 +195,13 @@ class MujocoEngine final : public Engine {
     build();
     int before = 0;
     for (const mjWarningStat& w : data->warning) before += w.number;
+    if (rows_stale) {
+      mj_step1(mjm, data);  // a motor switched on or off: make the step's constraint rows again
+      rows_stale = false;
+    }
+    retarget();
     mj_step2(mjm, data);
+    record_torques();
     mj_step1(mjm, data);  // the next step's kinematics and contacts, which body() and collide() then read
     int after = 0;
     for (const mjWarningStat& w : data->warning) after += w.number;
@@ -318,7 +326,9 @@ class MujocoEngine final : public Engine {
   mutable std::vector<int> joint_node;              // module -> the node that carries its joint (long or short)
   mutable std::vector<std::array<int, 2>> body_id;  // module, part -> MuJoCo body
   mutable std::vector<std::array<int, 2>> hinge;    // module -> its joint's hinges, yaw and pitch
-  mutable std::vector<std::array<int, 2>> motor;    // module -> the actuators of those hinges
+  mutable std::vector<std::array<int, 2>> motor;    // module -> the equality constraints (motors) of those hinges
+  mutable std::vector<std::array<double, 2>> torque;  // module -> the motors' torques in the last step (N m)
+  bool rows_stale = false;
   mutable std::vector<std::pair<int, int>> part_of_body;  // MuJoCo body -> (module, part); (-1, 0) for the world
   mutable std::vector<std::array<bool, 2>> on_ground, on_module;
   std::vector<ContactReport> reports;
@@ -341,7 +351,7 @@ class MujocoEngine final : public Engine {
     return sc.module.density * 8 * h[0] * h[1] * h[2];
   }
   int hinge_of(int m, int axis) const { return hinge.at(m).at(axis); }
-  int actuator_of(int m, int axis) const { return motor.at(m).at(axis); }
+  int actuator_of(int m, int axis) const { return motor.at(m).at(axis); }  // the motor's equality constraint
   std::pair<int, int> part_of(int b) const { return part_of_body[b]; }
 
   // the long part at the origin at its resting height, as the ODE backend's canonical pose without wheels
@@ -477,9 +487,8 @@ class MujocoEngine final : public Engine {
   }
 
   // ODE's contact softness as MuJoCo's: ERP e at step h closes a gap at e per step (a time constant h / e),
-  // critically damped. CFM 1e-5 is a nearly hard contact, but MuJoCo's impedance near 1 (solimp 0.99) made a
-  // resting chain4 jitter and then fly apart: its default (0.9 .. 0.95) it is. MuJoCo needs the time constant
-  // >= 2 steps.
+  // critically damped; CFM 1e-5 is a nearly hard contact, so the impedance is near 1 (kContactImpedance). MuJoCo
+  // needs the time constant >= 2 steps.
   std::string contact_solref() const {
     const double h = model.step;
     const double tc = std::max(2 * h, h / std::max(1e-9, sc.world.contact_erp));
@@ -512,11 +521,11 @@ class MujocoEngine final : public Engine {
     o << "<compiler angle='radian' inertiafromgeom='true'/>";
     o << "<size njmax='" << 200 + 120 * module_count() << "' nconmax='" << 50 + 40 * module_count() << "'/>";
     o << "<option timestep='" << num(model.step) << "' gravity='0 0 " << num(-w.gravity)
-      << "' integrator='implicit' cone='elliptic' solver='Newton' iterations='50' tolerance='1e-10'/>";
+      << "' integrator='Euler' cone='elliptic' solver='Newton' iterations='50' tolerance='1e-10'/>";
     o << "<default><geom condim='3' friction='" << num(w.mu_body) << " 0 0' solref='" << contact_solref()
-      << "' solimp='0.9 0.95 0.001'/>"
-      << "<joint solreflimit='" << num(std::max(2 * model.step, model.step / std::max(1e-9, w.erp)))
-      << " 1' solimplimit='0.9 0.95 0.001' damping='0'/></default>";
+      << "' solimp='" << num(kContactImpedance) << " " << num(kContactImpedance) << " 0.001'/>"
+      << "<joint solreflimit='" << num(2 * model.step) << " 1' solimplimit='" << num(kStopImpedance) << " "
+      << num(kStopImpedance) << " 0.001' damping='0'/></default>";
     o << "<worldbody><geom name='ground' type='plane' size='0 0 1'/>";
     const int segs = w.wall_segments;
     const double r = w.arena_radius, t = 0.02, hgt = w.wall_height;
@@ -539,23 +548,53 @@ class MujocoEngine final : public Engine {
     for (const Dock& d : docks_)
       exclude(d.a.module, static_cast<int>(face_geometry(sc.module, d.a.face).part), d.b.module,
               static_cast<int>(face_geometry(sc.module, d.b.face).part));
-    o << "</contact><actuator>";
+    o << "</contact><equality>";
+    // ODE's motor, a velocity constraint kp (target - angle), as a joint equality: its reference acceleration
+    // -B (v - kp (target - q)) brings the hinge to the commanded speed within about a step (B = 1/h), solved with
+    // the contacts and docks (docs/mujoco.md, "Motors"). MuJoCo's direct solref (-k, -b) gives k = -solref[0] /
+    // d^2 and b = -solref[1] / d with the constant impedance d, and the reference acceleration -k d r - b v.
+    const double d = kMotorImpedance, rate = 1 / model.step;
     for (int m = 0; m < module_count(); ++m)
       for (int k = 0; k < 2; ++k) {
         const Node& n = nodes[joint_node[m]];
         const std::string name = "m" + std::to_string(m) + "p" + std::to_string(static_cast<int>(n.part));
-        // a velocity servo towards the commanded speed, its force clamped to motor_fmax (0 when passive: actuate)
-        o << "<velocity name='" << name << "a" << k << "' joint='" << name << "h" << (n.reversed ? 1 - k : k)
-          << "' kv='" << num(kServoGain) << "' forcelimited='true' forcerange='" << num(-sc.module.motor_fmax) << " "
-          << num(sc.module.motor_fmax) << "'/>";
+        o << "<joint name='" << name << "a" << k << "' joint1='" << name << "h" << (n.reversed ? 1 - k : k)
+          << "' polycoef='0 1 0 0 0' solref='" << num(-rate * sc.module.kp * d) << " " << num(-rate * d)
+          << "' solimp='" << num(d) << " " << num(d) << " 0.001'/>";
       }
-    o << "</actuator></mujoco>";
+    o << "</equality></mujoco>";
     return o.str();
   }
 
-  // N m per rad/s of speed error (docs/mujoco.md, "Motors"): stiffer servos (1, 10) keep a resting chain4 trembling
-  // at 1-3 cm/s, softer ones (0.01) let the joints sag by 6 mrad under the group's weight
-  static constexpr double kServoGain = 0.05;  // N m per rad/s of speed error (docs/mujoco.md, "Motors")
+  // MuJoCo's impedance d of a soft constraint: the share of the constraint's reference acceleration it reaches in a
+  // step (the rest, 1 - d, of the unconstrained acceleration leaks through). ODE's constraints at CFM 1e-5 are
+  // nearly hard, and the parts are light (a short part's inertia about its joint 1.3e-6 kg m^2), so a small leak
+  // is a large motion: at MuJoCo's default 0.9-0.95 the docks bent up to 0.36 rad past their 0.01 rad stops and a
+  // resting chain4 stood 0.06 mm lower than on ODE (docs/mujoco.md, "Constraints").
+  static constexpr double kMotorImpedance = 0.99;
+  static constexpr double kContactImpedance = 0.99;
+  static constexpr double kStopImpedance = 0.999;
+  mutable std::vector<std::array<int, 2>> eq_motor;  // equality constraint -> (module, axis)
+
+  // mj_step1 made the motors' constraint rows with the targets of the step before: their violations q - target
+  // with this step's targets, and the reference accelerations again
+  void retarget() {
+    for (int i = 0; i < data->ne; ++i) {
+      if (data->efc_type[i] != mjCNSTR_EQUALITY) continue;
+      const int e = data->efc_id[i];
+      const int adr = mjm->jnt_qposadr[mjm->eq_obj1id[e]];
+      data->efc_pos[i] = data->qpos[adr] - mjm->qpos0[adr] - mjm->eq_data[mjNEQDATA * e];
+    }
+    mj_referenceConstraint(mjm, data);
+  }
+  void record_torques() {
+    for (auto& t : torque) t = {0.0, 0.0};
+    for (int i = 0; i < data->ne; ++i) {
+      if (data->efc_type[i] != mjCNSTR_EQUALITY) continue;
+      const auto [m, k] = eq_motor[data->efc_id[i]];
+      if (m >= 0) torque[m][k] = data->efc_force[i];
+    }
+  }
 
   void build() const {
     if (mjm) return;
@@ -577,6 +616,8 @@ class MujocoEngine final : public Engine {
     body_id.assign(n, {-1, -1});
     hinge.assign(n, {-1, -1});
     motor.assign(n, {-1, -1});
+    torque.assign(n, {0.0, 0.0});
+    eq_motor.assign(mjm->neq, {-1, -1});
     part_of_body.assign(mjm->nbody, {-1, 0});
     on_ground.assign(n, {});
     on_module.assign(n, {});
@@ -591,7 +632,8 @@ class MujocoEngine final : public Engine {
       for (int k = 0; k < 2; ++k) {
         // axis k of the module (0 yaw, 1 pitch) is hinge k, or hinge 1 - k when the joint is reversed
         hinge[m][k] = mj_name2id(mjm, mjOBJ_JOINT, (name + "h" + std::to_string(jn.reversed ? 1 - k : k)).c_str());
-        motor[m][k] = mj_name2id(mjm, mjOBJ_ACTUATOR, (name + "a" + std::to_string(k)).c_str());
+        motor[m][k] = mj_name2id(mjm, mjOBJ_EQUALITY, (name + "a" + std::to_string(k)).c_str());
+        eq_motor[motor[m][k]] = {m, k};
       }
     }
     set_state();
