@@ -169,6 +169,36 @@ TEST(MujocoEngine, ASlidingGroupStopsWhereCoulombFrictionSays) {
 }
 
 
+// the wall is left out of MuJoCo's collision pass while no part is within 0.5 m of it (as on ODE): chain4 starting
+// 0.7 m from a 1 m arena's wall and sliding at 3 m/s towards it (Coulomb would stop it after 1.5 m) still meets the
+// wall and stays inside, on both engines
+TEST(MujocoEngine, AGroupThatSlidesIntoTheWallIsStoppedByItOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  for (const char* e : {"ode", "mujoco"}) {
+    WorldState g = chain(4);
+    Scenario s = moving(e);
+    s.world.arena_radius = 1.0;
+    const Vec3 c = [&] {
+      World w(s, g);
+      return w.centre_of_mass();
+    }();
+    for (ModuleState& m : g.modules)
+      for (BodyState& b : m.bodies) {
+        b.pose.pos = b.pose.pos + Vec3{0.3 - c[0], -c[1], 0};
+        b.linvel = {3, 0, 0};
+      }
+    World w(s, g);
+    hold(w, g);
+    w.advance_to(1);
+    double reach = 0;
+    for (int m = 0; m < w.module_count(); ++m)
+      for (Part p : {Part::long_part, Part::short_part}) reach = std::max(reach, w.body(m, p).pose.pos[0]);
+    EXPECT_LT(reach, s.world.arena_radius) << e;
+    EXPECT_GT(reach, s.world.arena_radius - 0.1) << e << ": it reached the wall";
+    EXPECT_FALSE(w.exploded()) << e << " " << w.explosion();
+  }
+}
+
 namespace {
 // one module lying on the ground with its long part pinned; the yaw target steps to `target` at t = 0: the time
 // (s) until the angle first reaches 90 % of it, and the angle after 0.3 s

@@ -202,6 +202,7 @@ class MujocoEngine final : public Engine {
     retarget();
     mj_step2(mjm, data);
     record_torques();
+    wall_within_reach();
     mj_step1(mjm, data);  // the next step's kinematics and contacts, which body() and collide() then read
     int after = 0;
     for (const mjWarningStat& w : data->warning) after += w.number;
@@ -329,6 +330,8 @@ class MujocoEngine final : public Engine {
   mutable std::vector<std::array<int, 2>> motor;    // module -> the equality constraints (motors) of those hinges
   mutable std::vector<std::array<double, 2>> torque;  // module -> the motors' torques in the last step (N m)
   bool rows_stale = false;
+  mutable std::vector<int> wall_geoms;  // the arena's wall boxes
+  mutable bool wall_on = true;
   mutable std::vector<std::pair<int, int>> part_of_body;  // MuJoCo body -> (module, part); (-1, 0) for the world
   mutable std::vector<std::array<bool, 2>> on_ground, on_module;
   std::vector<ContactReport> reports;
@@ -521,7 +524,7 @@ class MujocoEngine final : public Engine {
     o << "<compiler angle='radian' inertiafromgeom='true'/>";
     o << "<size njmax='" << 200 + 120 * module_count() << "' nconmax='" << 50 + 40 * module_count() << "'/>";
     o << "<option timestep='" << num(model.step) << "' gravity='0 0 " << num(-w.gravity)
-      << "' integrator='Euler' cone='elliptic' solver='Newton' iterations='50' tolerance='1e-10'/>";
+      << "' integrator='Euler' cone='elliptic' solver='Newton' iterations='50' tolerance='1e-8'/>";
     o << "<default><geom condim='3' friction='" << num(w.mu_body) << " 0 0' solref='" << contact_solref()
       << "' solimp='" << num(kContactImpedance) << " " << num(kContactImpedance) << " 0.001'/>"
       << "<joint solreflimit='" << num(2 * model.step) << " 1' solimplimit='" << num(kStopImpedance) << " "
@@ -587,6 +590,22 @@ class MujocoEngine final : public Engine {
     }
     mj_referenceConstraint(mjm, data);
   }
+  // ODE's rule (docs/performance.md, "The wall only within reach"): the wall's boxes take part in the collision
+  // pass only while some part comes within 0.5 m of world.arena_radius. Every box lies beyond the plane of its inner
+  // face, arena_radius from the centre, so a part inside that radius touches none of them. The parts' positions of
+  // the last kinematics pass are at most one step old, far inside the 0.5 m. A geom with contype and conaffinity 0
+  // is left out of MuJoCo's pair search, which otherwise tests every part against the 72 boxes of the world body.
+  void wall_within_reach() const {
+    const ModuleParams& mp = sc.module;
+    const double reach = std::hypot(mp.long_length, mp.width, mp.height) / 2;
+    bool near = false;
+    for (const auto& parts : body_id)
+      for (int b : parts) near = near || std::hypot(data->xpos[3 * b], data->xpos[3 * b + 1]) + reach >
+                                            sc.world.arena_radius - 0.5;
+    if (near == wall_on) return;
+    wall_on = near;
+    for (int g : wall_geoms) mjm->geom_contype[g] = mjm->geom_conaffinity[g] = near ? 1 : 0;
+  }
   void record_torques() {
     for (auto& t : torque) t = {0.0, 0.0};
     for (int i = 0; i < data->ne; ++i) {
@@ -637,7 +656,10 @@ class MujocoEngine final : public Engine {
       }
     }
     set_state();
+    for (int g = 0; g < mjm->ngeom; ++g)
+      if (mjm->geom_bodyid[g] == 0 && mjm->geom_type[g] == mjGEOM_BOX) wall_geoms.push_back(g);
     mj_forward(mjm, data);
+    wall_within_reach();
     mj_step1(mjm, data);
   }
 
