@@ -232,6 +232,26 @@ TEST(MujocoEngine, AJointStepResponseFollowsTheMotorLawOnBothEngines) {
   }
 }
 
+// a passive module's motor is off (ODE: its bound is 0; MuJoCo: its constraint is switched off), and once switched
+// on it follows the motor law from there
+TEST(MujocoEngine, APassiveMotorHoldsNothingAndFollowsOnceSwitchedOnOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  for (const char* e : {"ode", "mujoco"}) {
+    World w(moving(e));
+    w.add_module(0, 0, 0, false, Mode::external, 1);
+    w.pin(0);
+    w.set_passive(0, true);
+    w.set_joint_target(0, 0, 0.5);
+    w.set_joint_target(0, 1, 0);
+    w.advance_to(0.1);
+    EXPECT_LT(std::abs(w.joint_angle(0, 0)), 0.02) << e << ": a passive motor drove the joint";
+    w.set_passive(0, false);
+    w.advance_to(0.2);
+    EXPECT_GT(w.joint_angle(0, 0), 0.45) << e;  // 0.1 s is 4 time constants of the motor law: 98 %
+    EXPECT_LT(w.joint_angle(0, 0), 0.51) << e;
+  }
+}
+
 // world.engine is a named choice, refused for assembly (which docks at run time), and the MuJoCo engine refuses a
 // module or dock once its model is compiled
 TEST(MujocoEngine, TheKeyIsValidatedAndAssemblyIsRefused) {
