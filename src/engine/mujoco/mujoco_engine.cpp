@@ -573,7 +573,7 @@ class MujocoEngine final : public Engine {
   // step (the rest, 1 - d, of the unconstrained acceleration leaks through). ODE's constraints at CFM 1e-5 are
   // nearly hard, and the parts are light (a short part's inertia about its joint 1.3e-6 kg m^2), so a small leak
   // is a large motion: at MuJoCo's default 0.9-0.95 the docks bent up to 0.36 rad past their 0.01 rad stops and a
-  // resting chain4 stood 0.06 mm lower than on ODE (docs/mujoco.md, "Constraints").
+  // resting chain4 stood up to 0.14 mm lower than on ODE (docs/mujoco.md, "Constraints").
   static constexpr double kMotorImpedance = 0.99;
   static constexpr double kContactImpedance = 0.99;
   static constexpr double kStopImpedance = 0.999;
