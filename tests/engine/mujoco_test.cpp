@@ -62,7 +62,7 @@ TEST(MujocoEngine, TheGroupHasTheSameMassesBodiesAndPoses) {
     for (Part p : {Part::long_part, Part::short_part})
       EXPECT_LT(norm(mj.body(m, p).pose.pos - ode.body(m, p).pose.pos), 0.02) << "module " << m;
   }
-  EXPECT_NE(mujoco_model_xml(detail::engine_of(mj)).find("<velocity"), std::string::npos);
+  EXPECT_NE(mujoco_model_xml(detail::engine_of(mj)).find("<equality><joint"), std::string::npos);
 }
 
 // the group standing with its joints held: on both engines it stays where it is and at rest
@@ -86,6 +86,56 @@ TEST(MujocoEngine, AGroupAtRestStaysAtRestOnBothEngines) {
     }
     EXPECT_NEAR(z[0], z[1], 5e-4) << "chain" << n << ": resting heights";
   }
+}
+
+namespace {
+struct Drop {
+  double touch = -1;   // time of the first ground contact (s)
+  double bounce = 0;   // highest rise of the centre of mass above its lowest point since the first contact (m)
+  double rest = 0;     // centre of mass height at the end (m)
+  double speed = 0;    // fastest body at the end (m/s)
+};
+// chain4 lifted by `height` and let fall with its joints held, for `duration` s
+Drop drop(const std::string& engine, double height, double duration) {
+  WorldState g = chain(4);
+  for (ModuleState& m : g.modules)
+    for (BodyState& b : m.bodies) b.pose.pos[2] += height;
+  World w(moving(engine), g);
+  hold(w, g);
+  Drop d;
+  double low = 1e9;
+  while (w.time() < duration - 1e-9) {
+    w.step();
+    const double z = w.centre_of_mass()[2];
+    if (d.touch < 0 && w.contact_stats().ground_box_pairs > 0) d.touch = w.time();
+    if (d.touch < 0) continue;
+    low = std::min(low, z);
+    d.bounce = std::max(d.bounce, z - low);
+  }
+  d.rest = w.centre_of_mass()[2];
+  d.speed = top_speed(w);
+  return d;
+}
+}  // namespace
+
+// chain4 dropped from 3 cm with its joints held lands and comes to rest at its resting height on both engines;
+// the impact does not launch it. (With the motors as velocity servos, MuJoCo threw it 0.11 m up within the second and
+// it kept bouncing: docs/mujoco.md, "Motors")
+TEST(MujocoEngine, ADroppedGroupLandsAndRestsOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  double rest[2];
+  int k = 0;
+  for (const char* e : {"ode", "mujoco"}) {
+    const Drop d = drop(e, 0.03, 1.0);
+    EXPECT_GT(d.touch, 0) << e;
+    EXPECT_LT(d.bounce, 3e-3) << e;  // ODE 1.1 mm
+    EXPECT_LT(d.speed, 5e-3) << e;
+    rest[k++] = d.rest;
+    RecordProperty(std::string(e) + "_drop", "touch " + std::to_string(1000 * d.touch) + " ms, bounce " +
+                                                  std::to_string(1000 * d.bounce) + " mm, rest " +
+                                                  std::to_string(1000 * d.rest) + " mm");
+  }
+  EXPECT_NEAR(rest[0], rest[1], 5e-4) << "resting heights";
 }
 
 
@@ -119,6 +169,36 @@ TEST(MujocoEngine, ASlidingGroupStopsWhereCoulombFrictionSays) {
 }
 
 
+// the wall is left out of MuJoCo's collision pass while no part is within 0.5 m of it (as on ODE): chain4 starting
+// 0.7 m from a 1 m arena's wall and sliding at 3 m/s towards it (Coulomb would stop it after 1.5 m) still meets the
+// wall and stays inside, on both engines
+TEST(MujocoEngine, AGroupThatSlidesIntoTheWallIsStoppedByItOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  for (const char* e : {"ode", "mujoco"}) {
+    WorldState g = chain(4);
+    Scenario s = moving(e);
+    s.world.arena_radius = 1.0;
+    const Vec3 c = [&] {
+      World w(s, g);
+      return w.centre_of_mass();
+    }();
+    for (ModuleState& m : g.modules)
+      for (BodyState& b : m.bodies) {
+        b.pose.pos = b.pose.pos + Vec3{0.3 - c[0], -c[1], 0};
+        b.linvel = {3, 0, 0};
+      }
+    World w(s, g);
+    hold(w, g);
+    w.advance_to(1);
+    double reach = 0;
+    for (int m = 0; m < w.module_count(); ++m)
+      for (Part p : {Part::long_part, Part::short_part}) reach = std::max(reach, w.body(m, p).pose.pos[0]);
+    EXPECT_LT(reach, s.world.arena_radius) << e;
+    EXPECT_GT(reach, s.world.arena_radius - 0.1) << e << ": it reached the wall";
+    EXPECT_FALSE(w.exploded()) << e << " " << w.explosion();
+  }
+}
+
 namespace {
 // one module lying on the ground with its long part pinned; the yaw target steps to `target` at t = 0: the time
 // (s) until the angle first reaches 90 % of it, and the angle after 0.3 s
@@ -149,6 +229,26 @@ TEST(MujocoEngine, AJointStepResponseFollowsTheMotorLawOnBothEngines) {
     EXPECT_NEAR(t90, expected, 0.01) << e;
     EXPECT_NEAR(end, 0.5, 0.01) << e;
     RecordProperty(std::string(e) + "_t90_ms", std::to_string(1000 * t90));
+  }
+}
+
+// a passive module's motor is off (ODE: its bound is 0; MuJoCo: its constraint is switched off), and once switched
+// on it follows the motor law from there
+TEST(MujocoEngine, APassiveMotorHoldsNothingAndFollowsOnceSwitchedOnOnBothEngines) {
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  for (const char* e : {"ode", "mujoco"}) {
+    World w(moving(e));
+    w.add_module(0, 0, 0, false, Mode::external, 1);
+    w.pin(0);
+    w.set_passive(0, true);
+    w.set_joint_target(0, 0, 0.5);
+    w.set_joint_target(0, 1, 0);
+    w.advance_to(0.1);
+    EXPECT_LT(std::abs(w.joint_angle(0, 0)), 0.02) << e << ": a passive motor drove the joint";
+    w.set_passive(0, false);
+    w.advance_to(0.2);
+    EXPECT_GT(w.joint_angle(0, 0), 0.45) << e;  // 0.1 s is 4 time constants of the motor law: 98 %
+    EXPECT_LT(w.joint_angle(0, 0), 0.51) << e;
   }
 }
 
