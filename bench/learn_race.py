@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """On-line learning benchmark (issue 18, docs/learning.md): `modloco learn` on groups x methods x seeds, then a report
 of the simulated time to an honest 0.5 m and 1 m per 20 s and the best distance, each best re-scored off-line.
+Honest: with `learn --verify best|learner` (the default) a window counts only by the score it had from rest
+(the `rest` column of log.csv, what `modloco evaluate` gives); with --verify off, by its honest on-line reward.
 
   bench/learn_race.py run    --modloco build/modloco --out runs/learn --groups chain4 chain8 --methods spsa random \
                              --seeds 1 2 3 4 5 --time 30m --procs 1
@@ -26,6 +28,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+NICE = 10  # --nice
 
 
 def reached(log, until):
@@ -39,7 +42,7 @@ def run_one(modloco, out, group, method, seed, time, extra, until=None):
     d = out / f"{group.replace('/', '_')}-{method}-s{seed}"  # study/s3-row1: one folder level, as report reads
     if (d / "done").exists():
         return d
-    cmd = ["nice", "-n", "10", modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
+    cmd = ["nice", "-n", str(NICE), modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
            "--method", method, "--seed", str(seed), "--time", time, "--out", str(d)] + extra
     if (d / "checkpoint").exists():
         cmd.append("--resume")
@@ -73,10 +76,20 @@ def run_one(modloco, out, group, method, seed, time, extra, until=None):
     return d
 
 
-def first_time(rows, reward):
+def honest(r, reward):
+    """the window of log row r reached `reward` honestly: with the from-rest check (a `rest` column, learn --verify
+    best|learner) only by its from-rest score, as `modloco evaluate` would give it; without it, by its on-line reward"""
+    if "rest" in r:
+        return r["rest"] != "" and r["rest_verdict"] == "" and r["verdict"] == "" and float(r["rest"]) >= reward
+    return float(r["reward"]) >= reward and r["verdict"] == ""
+
+
+def first_time(rows, reward, counted=False):
+    """learning time (s) at the end of the first window that reached `reward` honestly; counted: the finer-step
+    re-runs' and from-rest checks' simulated time added (what --budget-counts-checks counts)"""
     for r in rows:
-        if float(r["reward"]) >= reward and r["verdict"] == "":
-            return float(r["time_s"])
+        if honest(r, reward):
+            return float(r["time_s"]) + (float(r["checks_s"]) if counted else 0)
     return None
 
 
@@ -105,17 +118,21 @@ def report(args):
             continue
         group, method, seed = d.name.rsplit("-", 2)
         groups.setdefault((group, method), []).append(d)
-    print("| group | method | seeds | best window per seed (m / 20 s) | to 0.5 m: median (reached by) | "
-          "to 1 m: median (reached by) | best re-scored off-line (m / 20 s, verdict) | CPU per run |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| group | method | seeds | best per seed (m / 20 s) | to 0.5 m: median (reached by) | "
+          "to 1 m: median (reached by) | the same, re-runs counted: 0.5 m; 1 m | "
+          "best re-scored off-line (m / 20 s, verdict) | CPU per run |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for (group, method), dirs in sorted(groups.items()):
-        t05, t1, bests, offline, cpus = [], [], [], [], []
-        budget = 0
+        t05, t1, c05, c1, bests, offline, cpus = [], [], [], [], [], [], []
+        budget = cbudget = 0
         for d in dirs:
             rows = list(csv.DictReader(open(d / "log.csv")))
             budget = max(budget, float(rows[-1]["time_s"]) if rows else 0)
+            cbudget = max(cbudget, float(rows[-1]["time_s"]) + float(rows[-1]["checks_s"]) if rows else 0)
             t05.append(first_time(rows, 0.5))
             t1.append(first_time(rows, 1.0))
+            c05.append(first_time(rows, 0.5, counted=True))
+            c1.append(first_time(rows, 1.0, counted=True))
             bests.append(float(rows[-1]["best"]) if rows else 0)
             if (d / "best.json").exists():
                 fit, verdict = rescore(args.modloco, d / "best.json")
@@ -127,6 +144,7 @@ def report(args):
         cpu = f"{statistics.median(cpus):.0f} s" if cpus else "?"
         print(f"| {group} | {method} | {len(dirs)} | {', '.join(f'{b:.3f}' for b in bests)} | "
               f"{fmt_median(t05, len(dirs), budget)} | {fmt_median(t1, len(dirs), budget)} | "
+              f"{fmt_median(c05, len(dirs), cbudget)}; {fmt_median(c1, len(dirs), cbudget)} | "
               f"{'; '.join(offline)} | {cpu} |")
 
 
@@ -143,7 +161,10 @@ def main():
     ap.add_argument("--extra", default="", help="more learn flags, e.g. '--window 5'")
     ap.add_argument("--until", type=float, default=None,
                     help="stop a run once an honest window earns this many m / 20 s (saves CPU)")
+    ap.add_argument("--nice", type=int, default=10, help="niceness of the learn processes")
     args = ap.parse_args()
+    global NICE
+    NICE = args.nice
     if args.what == "report":
         return report(args)
     out = Path(args.out)

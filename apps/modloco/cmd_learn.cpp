@@ -20,7 +20,7 @@ void on_learn_stop(int) { g_stop = 1; }  // stop at the next window boundary, wi
 
 struct LearnOptions {
   ScenarioFlags flags;
-  std::string group, method = "spsa", time = "30m", out, perturb, perturb_at;
+  std::string group, method = "spsa", time = "30m", out, perturb, perturb_at, verify = to_string(LearnSettings{}.verify);
   LearnSettings settings;
   bool resume = false;
 };
@@ -31,6 +31,11 @@ int run_learn(LearnOptions& o) {
     o.settings.method = parse_learn_method(o.method);
   } catch (const std::invalid_argument& e) {
     throw ConfigError("--method", 0, o.method, e.what());
+  }
+  try {
+    o.settings.verify = parse_learn_verify(o.verify);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("--verify", 0, o.verify, e.what());
   }
   double budget = 0;
   try {
@@ -123,6 +128,11 @@ void add_learn_command(CLI::App& app, Action& action) {
       ->type_name("DURATION");
   cmd->add_flag("--budget-counts-checks", ls.budget_counts_checks,
                "--time counts the finer-step re-runs too, as modloco optimise's --budget does");
+  cmd->add_option("--verify", o->verify,
+                  "a candidate best is scored again from rest as modloco evaluate scores it: off; best (only one that "
+                  "passes becomes best.json); learner (and one that fails earns the learner 0)")
+      ->capture_default_str()
+      ->type_name("MODE");
   cmd->add_flag("--record", ls.record,
                 "record the first window, about 8 more over the run and the best one into trajectory.mlt, with "
                 "every window's speed (modloco view DIR)");

@@ -29,6 +29,19 @@ const char* to_string(LearnMethod m);
 /// "spsa" or "random"; throws std::invalid_argument otherwise
 LearnMethod parse_learn_method(const std::string& s);
 
+/// the from-rest check of a candidate best (docs/learning.md, "Confirmed from rest"): a window that passes its
+/// on-line checks with a reward above the best is scored again as `modloco evaluate` scores a best.json (a fresh
+/// placement of the group, settled from rest, locomotion.eval_time, every honesty check and the finer-step
+/// re-runs) before it may become the best
+enum class LearnVerify {
+  off,      ///< no check: the best is the best honest window on-line (the files of earlier versions)
+  best,     ///< only a window that passes from rest becomes the best (best.json); the learner climbs as before
+  learner,  ///< as best, and a window that fails from rest also earns the learner 0, as an on-line check does
+};
+const char* to_string(LearnVerify v);
+/// "off", "best" or "learner"; throws std::invalid_argument otherwise
+LearnVerify parse_learn_verify(const std::string& s);
+
 /// a change of the world while learning goes on (docs/learning.md, "Perturbations")
 struct Perturbation {
   enum class Kind {
@@ -76,6 +89,9 @@ struct LearnSettings {
   /// the budget counts the finer-step re-runs' simulated time too, as the off-line optimisers' budget does (the
   /// demo's on-line stage); false: the group's own learning time only
   bool budget_counts_checks = false;
+  /// the from-rest check of a candidate best; its simulated time is counted with the finer-step re-runs'
+  /// (LearnResult::check_seconds, log.csv's checks_s), so --budget-counts-checks counts it too
+  LearnVerify verify = LearnVerify::best;
   /// record windows for a replay (docs/learning.md, "Replay"): the first, every k-th (about kRecordedSamples over
   /// the budget) and the best so far, as segments of `record_file` in the run's folder
   bool record = false;

@@ -409,7 +409,17 @@ void bind_experiments(py::module_& m) {
       .def_readwrite("perturbation", &LearnSettings::perturbation, "spsa: probe size, share of a gene's range (1)")
       .def_readwrite("max_step", &LearnSettings::max_step, "spsa: largest step of a gene per iteration (1)")
       .def_readwrite("window_step_checks", &LearnSettings::window_step_checks,
-                     "finer-step re-runs of every window (h/2, h/4, ...)");
+                     "finer-step re-runs of every window (h/2, h/4, ...)")
+      .def_property(
+          "verify", [](const LearnSettings& ls) { return std::string(to_string(ls.verify)); },
+          [](LearnSettings& ls, const std::string& v) {
+            try {
+              ls.verify = parse_learn_verify(v);
+            } catch (const std::invalid_argument& e) {
+              throw ConfigError("verify", 0, v, e.what());
+            }
+          },
+          "the from-rest check of a candidate best: 'off', 'best' (default) or 'learner' (as --verify)");
 
   py::class_<MovingGroup>(m, "MovingGroup", R"(A stood group that keeps moving, driven by its C++ harmonic
 oscillators at full speed (the physics of modloco.learn; docs/learning.md). Genes are harmonic genes in [0, 1].)")

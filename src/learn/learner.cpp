@@ -26,6 +26,12 @@ constexpr const char* kCheckpointFormat = "modloco-learn-checkpoint";
 constexpr int kCheckpointVersion = 1;
 constexpr const char* kLogHeader =
     "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict\n";
+// with the from-rest check, two columns more: what it scored (empty where it did not run) and its verdict
+constexpr const char* kVerifiedLogHeader =
+    "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict,rest,rest_verdict\n";
+const char* log_header(const LearnSettings& ls) {
+  return ls.verify == LearnVerify::off ? kLogHeader : kVerifiedLogHeader;
+}
 
 // harmonic genes come in threes per oscillator (amplitude, phase, offset: decode); the phase is a circle
 bool is_phase(std::size_t gene) { return gene % 3 == 1; }
@@ -69,6 +75,7 @@ json settings_json(const LearnSettings& ls) {
     j["perturb_at"] = ls.perturb_at;
   }
   if (ls.budget_counts_checks) j["budget_counts_checks"] = true;  // likewise: only where it was asked for
+  if (ls.verify != LearnVerify::off) j["verify"] = to_string(ls.verify);  // off: the identity of earlier versions
   if (ls.record) j["record"] = ls.record_file;
   return j;
 }
@@ -309,14 +316,14 @@ std::string plot_script(double total_seconds, double reward_time) {
 }
 
 // keep the header and the rows the checkpoint knows; a row after them belongs to a window that is run again
-void trim_log(const std::filesystem::path& p, std::uint64_t rows) {
+void trim_log(const std::filesystem::path& p, std::uint64_t rows, const char* header) {
   std::string text;
   try {
     text = read_file(p);
   } catch (const std::exception&) {
     throw OutputDirError(p.string() + ": missing: cannot resume without the log the checkpoint continues");
   }
-  if (text.rfind(kLogHeader, 0) != 0) throw OutputDirError(p.string() + ": not a modloco learning log");
+  if (text.rfind(header, 0) != 0) throw OutputDirError(p.string() + ": not a modloco learning log of this run");
   std::size_t pos = 0;
   for (std::uint64_t line = 0; line < rows + 1; ++line) {
     const std::size_t nl = text.find('\n', pos);
@@ -454,7 +461,7 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     } catch (const std::exception& e) {
       throw OutputDirError(checkpoint.string() + ": damaged: " + e.what());
     }
-    trim_log(log, st.log_rows);
+    trim_log(log, st.log_rows, log_header(ls));
     if (ls.record) {
       try {
         replay.from_json(cp.at("learner").at("record"));
@@ -465,7 +472,7 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     }
   } else {
     prepare_output_dir(dir);
-    write_file_atomic(log, kLogHeader);
+    write_file_atomic(log, log_header(ls));
     learner.start(st);
     moving = std::make_unique<MovingGroup>(s, group);
     st.spent = s.locomotion.settle;
@@ -483,9 +490,11 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
                           {"config_hash", hash},
                           {"version", version()},
                           {"learn", settings_json(ls)}};
-  auto genome = [&](const std::vector<double>& genes, double reward, double at, const char* what) {
+  auto genome = [&](const std::vector<double>& genes, double reward, double at, const char* what,
+                    double rest = -1) {
     json meta = meta_base;
     meta["online_reward"] = reward >= 0 ? json(reward) : json(nullptr);
+    if (rest >= 0) meta["rest_reward"] = rest;  // the from-rest check's score, m per reward_time
     meta["found_at_s"] = at;
     return json{{"genes", genes}, {"info", what}, {"meta", meta}}.dump(2) + "\n";
   };
@@ -510,23 +519,47 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     st.spent += s.locomotion.transition + ls.window;
     st.check_seconds += r.check_seconds;
     ++st.windows;
-    const bool better = r.verdict.empty() && r.reward > st.best;
+    bool better = r.verdict.empty() && r.reward > st.best;
+    double earned = r.reward;          // what the learner is told the window earned
+    std::string verdict = r.verdict;   // the log's verdict: why `earned` is 0
+    double rest = -1;                  // the from-rest score (m per reward_time; -1: not checked)
+    std::string rest_verdict;
+    if (better && ls.verify != LearnVerify::off) {
+      // the candidate best scored again from rest, as `modloco evaluate` scores its best.json; its simulated
+      // time counts with the finer-step re-runs' (docs/learning.md, "Confirmed from rest")
+      const Evaluation ev = evaluate_genes(s, group, Encoding::harmonic, st.candidate);
+      st.check_seconds += ev.sim_seconds;
+      rest = ev.rejected ? 0 : ev.fitness * ls.reward_time / s.locomotion.eval_time;
+      rest_verdict = ev.rejected ? ev.reason : std::string();
+      better = !ev.rejected && rest > st.best;
+      if (ev.rejected && ls.verify == LearnVerify::learner) {
+        earned = 0;
+        verdict = "from rest: " + ev.reason;
+      }
+    }
     if (better) {
-      st.best = r.reward;
+      st.best = ls.verify == LearnVerify::off ? r.reward : rest;
       st.best_genes = st.candidate;
       st.best_time = st.spent;
     }
-    const double moved = learner.learn(st, r.reward);
-    append_file_durably(log, std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) +
-                                 "," + probe + "," + fmt(r.reward) + "," + fmt(st.best) + "," + fmt(r.distance) + "," +
-                                 fmt(mean_amplitude(s, group, st.candidate)) + "," + fmt(moved) + "," +
-                                 csv_quoted(r.verdict) + "\n");
+    const double moved = learner.learn(st, earned);
+    std::string row = std::to_string(st.windows - 1) + "," + fmt(st.spent) + "," + fmt(st.check_seconds) + "," +
+                      probe + "," + fmt(earned) + "," + fmt(st.best) + "," + fmt(r.distance) + "," +
+                      fmt(mean_amplitude(s, group, st.candidate)) + "," + fmt(moved) + "," + csv_quoted(verdict);
+    if (ls.verify != LearnVerify::off)
+      row += "," + (rest >= 0 ? fmt(rest) : std::string()) + "," + csv_quoted(rest_verdict);
+    append_file_durably(log, row + "\n");
     ++st.log_rows;
     if (better)
       write_file_atomic(dir / "best.json",
-                        genome(st.best_genes, st.best, st.best_time,
-                               "the parameters of the best honest window on-line; modloco evaluate re-scores them "
-                               "off-line"));
+                        ls.verify == LearnVerify::off
+                            ? genome(st.best_genes, st.best, st.best_time,
+                                     "the parameters of the best honest window on-line; modloco evaluate re-scores "
+                                     "them off-line")
+                            : genome(st.best_genes, r.reward, st.best_time,
+                                     "the parameters of the best window that passed on-line and from rest "
+                                     "(modloco evaluate's check); best = its from-rest score",
+                                     rest));
     write_file_atomic(dir / "final.json", genome(st.theta, st.theta_reward, st.spent,
                                                  ls.method == LearnMethod::spsa
                                                      ? "SPSA's estimate theta at the end (never measured as such)"
@@ -538,11 +571,11 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     if (ls.record) {
       const std::uint64_t w = st.windows - 1;
       // the values as the log has them (6 decimals), so that a resumed run, which reads them back, writes the same
-      replay.series.push_back({std::stod(fmt(st.spent)), std::stod(fmt(r.reward)), std::stod(fmt(st.best))});
+      replay.series.push_back({std::stod(fmt(st.spent)), std::stod(fmt(earned)), std::stod(fmt(st.best))});
       const bool sampled = w % replay.every == 0;
       if ((sampled || better) && !rec.trajectory().segments.empty()) {
         TrajectorySegment seg = rec.trajectory().segments.front();
-        seg.name = segment_name(w, st.spent, r.reward, ls.reward_time, r.verdict);
+        seg.name = segment_name(w, st.spent, earned, ls.reward_time, verdict);
         if (better && replay.best_window >= 0 && static_cast<std::uint64_t>(replay.best_window) % replay.every != 0) {
           const auto at = std::find(replay.kept.begin(), replay.kept.end(),
                                     static_cast<std::uint64_t>(replay.best_window));

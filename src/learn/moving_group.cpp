@@ -31,6 +31,22 @@ LearnMethod parse_learn_method(const std::string& s) {
   throw std::invalid_argument("unknown learning method '" + s + "' (spsa or random)");
 }
 
+const char* to_string(LearnVerify v) {
+  switch (v) {
+    case LearnVerify::off: return "off";
+    case LearnVerify::best: return "best";
+    case LearnVerify::learner: return "learner";
+  }
+  return "?";
+}
+
+LearnVerify parse_learn_verify(const std::string& s) {
+  if (s == "off") return LearnVerify::off;
+  if (s == "best") return LearnVerify::best;
+  if (s == "learner") return LearnVerify::learner;
+  throw std::invalid_argument("unknown from-rest check '" + s + "' (off, best or learner)");
+}
+
 namespace {
 constexpr double kRoughCell = 0.04, kRoughSide = 0.02, kRoughJitter = 0.01;  // the rough field's grid (m)
 // the boxes of the rough field a window builds: within this distance of the group's centre of mass at the

@@ -55,6 +55,7 @@ TEST(LearnCli, BadInputIsRefusedWithCode2AndNothingWritten) {
     std::string args, names;
   } cases[] = {{" --method powell", "--method"},
                {" --window 0", "--window"},
+               {" --verify sometimes", "--verify"},
                {" --sigma 1.5", "--sigma"},
                {" --max-step -1", "--max-step"},
                {" --time forever", "--time"},

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -19,12 +20,14 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kGroup = std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain4.json";
 
-// 0.5 s settle and blends, windows of 1 s; a new best is checked at h/2 only, as every window is
+// 0.5 s settle and blends, windows of 1 s; a new best is checked at h/2 only, as every window is, and from rest
+// (the default --verify best) over 2 s
 Scenario short_scenario() {
   Scenario s;
   s.locomotion.settle = 0.5;
   s.locomotion.transition = 0.5;
   s.locomotion.step_checks = 1;
+  s.locomotion.eval_time = 2;
   return s;
 }
 LearnSettings short_settings(LearnMethod m) {
@@ -415,4 +418,67 @@ TEST(Learn, ARecordedRunKeepsTheSampledAndTheBestWindowsAndAKilledRunResumesToTh
   for (const char* f : {"log.csv", "final.json", "checkpoint", "trajectory.mlt"})
     EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
   EXPECT_FALSE(fs::exists(cut / "trajectory.mlt.pending"));
+}
+
+// issue 18: a window that passes every on-line check but fails from rest (`modloco evaluate`'s check) is not kept
+// as the best. Found by a search over seeds: SPSA seed 1's fourth window earns 2.03 m / 20 s on-line; from rest
+// (2 s here) it is step-dependent and bounces.
+TEST(Learn, AWindowThatFailsFromRestIsNotKeptAsTheBest) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  auto rows = [](const fs::path& log) {
+    std::vector<std::string> r;
+    std::istringstream in(slurp(log));
+    for (std::string line; std::getline(in, line);) r.push_back(line);
+    return r;
+  };
+  auto genes = [](const fs::path& f) {
+    return nlohmann::json::parse(slurp(f))["genes"].get<std::vector<double>>();
+  };
+  auto field = [](const std::string& row, int k) {  // the k-th comma-separated field (the leading numeric ones)
+    std::size_t a = 0;
+    for (int i = 0; i < k; ++i) a = row.find(',', a) + 1;
+    return row.substr(a, row.find(',', a) - a);
+  };
+  auto run = [&](LearnVerify v, double budget) {
+    LearnSettings ls = short_settings(LearnMethod::spsa);
+    ls.seed = 1;
+    ls.verify = v;
+    const fs::path d = fresh(std::string("rest_") + to_string(v));
+    run_learning(s, g, kGroup, ls, budget, d, false);
+    return d;
+  };
+  // the default: the fourth window keeps its on-line reward for SPSA, fails from rest, and the best stays an
+  // earlier window's from-rest score
+  EXPECT_EQ(LearnSettings{}.verify, LearnVerify::best);
+  const fs::path bd = run(LearnVerify::best, 6.5);
+  const std::vector<std::string> best = rows(bd / "log.csv");
+  ASSERT_EQ(best.size(), 5u);
+  EXPECT_EQ(best[0], "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict,rest,"
+                     "rest_verdict");
+  EXPECT_EQ(best[4].rfind("3,6.500000,", 0), 0u);
+  EXPECT_NE(best[4].find(",minus,2.028473,1.644354,"), std::string::npos) << best[4];
+  EXPECT_NE(best[4].find(",\"\",0.000000,\"step-dependent: "), std::string::npos)
+      << "passed on-line, rejected from rest: " << best[4];
+  // best.json is a window that passes from rest, with the score it had there (m / 20 s; 2 s measured)
+  const nlohmann::json kept = nlohmann::json::parse(slurp(bd / "best.json"));
+  const Evaluation checked = evaluate_genes(s, g, Encoding::harmonic, kept["genes"].get<std::vector<double>>());
+  EXPECT_FALSE(checked.rejected) << checked.reason;
+  EXPECT_DOUBLE_EQ(checked.fitness * 10, kept["meta"]["rest_reward"].get<double>());
+  EXPECT_NEAR(std::stod(field(best[4], 5)), checked.fitness * 10, 1e-6) << "the log's best is that score";
+  // learner: the window earns SPSA nothing, so theta moves otherwise from there
+  const fs::path ld = run(LearnVerify::learner, 6.5);
+  const std::vector<std::string> learner = rows(ld / "log.csv");
+  ASSERT_EQ(learner.size(), 5u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(best[i], learner[i]) << "the same until the failed window";
+  EXPECT_NE(learner[4].find(",minus,0.000000,1.644354,"), std::string::npos) << learner[4];
+  EXPECT_NE(learner[4].find("\"from rest: step-dependent: "), std::string::npos) << learner[4];
+  EXPECT_NE(genes(ld / "final.json"), genes(bd / "final.json"));
+  // off: the log of earlier versions, the best the on-line reward; the first window moved as the checked run's
+  const std::vector<std::string> off = rows(run(LearnVerify::off, 2) / "log.csv");
+  ASSERT_EQ(off.size(), 2u);
+  EXPECT_EQ(off[0], "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict");
+  for (int k : {3, 4, 6}) EXPECT_EQ(field(off[1], k), field(best[1], k)) << k;
+  EXPECT_EQ(field(off[1], 5), field(off[1], 4));
+  EXPECT_LT(std::stod(field(off[1], 2)), std::stod(field(best[1], 2))) << "the from-rest check's time is counted";
 }
