@@ -444,10 +444,16 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     const json theirs = struck ? cp : without_perturbation(cp);
     const json ours = struck ? identity : without_perturbation(identity);
     for (const auto& [key, value] : ours.items())
-      if (theirs.value(key, json()) != value)
+      if (theirs.value(key, json()) != value) {
+        // a run made before the from-rest check existed has no "verify": it continues as it began
+        const bool older = key == "settings" && value.contains("verify") && theirs.value(key, json()).is_object() &&
+                           !theirs[key].contains("verify");
         throw OutputDirError(checkpoint.string() + ": made with other " + key +
                              " than this run's (resume with the same group, scenario and options" +
-                             (struck ? ", the perturbation included: it has struck" : "") + ")");
+                             (struck ? ", the perturbation included: it has struck" : "") +
+                             (older ? "; it was made without the from-rest check: resume it with --verify off" : "") +
+                             ")");
+      }
     try {
       st.from_json(cp.at("learner"));
       MovingGroup::Snapshot snap;

@@ -475,10 +475,20 @@ TEST(Learn, AWindowThatFailsFromRestIsNotKeptAsTheBest) {
   EXPECT_NE(learner[4].find("\"from rest: step-dependent: "), std::string::npos) << learner[4];
   EXPECT_NE(genes(ld / "final.json"), genes(bd / "final.json"));
   // off: the log of earlier versions, the best the on-line reward; the first window moved as the checked run's
-  const std::vector<std::string> off = rows(run(LearnVerify::off, 2) / "log.csv");
+  const fs::path od = run(LearnVerify::off, 2);
+  const std::vector<std::string> off = rows(od / "log.csv");
   ASSERT_EQ(off.size(), 2u);
   EXPECT_EQ(off[0], "window,time_s,checks_s,probe,reward,best,distance,mean_amplitude,theta_step,verdict");
   for (int k : {3, 4, 6}) EXPECT_EQ(field(off[1], k), field(best[1], k)) << k;
   EXPECT_EQ(field(off[1], 5), field(off[1], 4));
   EXPECT_LT(std::stod(field(off[1], 2)), std::stod(field(best[1], 2))) << "the from-rest check's time is counted";
+  // such a folder (an earlier version's) resumes only as it began, and the refusal says how
+  LearnSettings ls = short_settings(LearnMethod::spsa);
+  ls.seed = 1;
+  try {
+    run_learning(s, g, kGroup, ls, 3.5, od, true);
+    ADD_FAILURE() << "resumed a run without the check with it";
+  } catch (const OutputDirError& e) {
+    EXPECT_NE(std::string(e.what()).find("resume it with --verify off"), std::string::npos) << e.what();
+  }
 }
