@@ -63,11 +63,12 @@ void Ledger::count(Genes x, const Evaluation& e) {
   cache_.push_back({std::move(x), e.fitness, false});
 }
 
-// Budget stop "exact": the batch's candidates are counted in order while the budget lasts, so which of them count
-// depends only on their results, never on how many workers evaluated them or in what chunks. Answers come from
-// the journal first (a replayed step); the rest are evaluated whole while the budget is far, in chunks of the
-// evaluator's width near its end, so that little is simulated past it. Every result is journalled before it is
-// counted: when the budget runs out the step's work is kept for the resume that replays the step.
+// The batch's candidates are counted in order while the budget lasts, so which of them count depends only on their
+// results, never on how many workers evaluated them or in what chunks. Answers come from the journal first (a
+// replayed step); the rest are evaluated whole while the budget is far (always, under the budget stop "step",
+// whose budget here is infinite: one batch, as before the rule existed), in chunks of the evaluator's width near
+// its end, so that little is simulated past it. Under "exact" every result is journalled before it is counted:
+// when the budget runs out the step's work is kept for the resume that replays the step.
 void Ledger::evaluate_counted(std::vector<Genes>& batch, double bar) {
   std::vector<std::optional<Evaluation>> res(batch.size());
   for (std::size_t i = 0; i < batch.size(); ++i)
@@ -97,7 +98,7 @@ void Ledger::evaluate_counted(std::vector<Genes>& batch, double bar) {
       throw std::runtime_error("optim: the evaluator returned " + std::to_string(got.size()) + " results for " +
                                std::to_string(chunk.size()) + " candidates");
     for (std::size_t k = 0; k < todo.size(); ++k) {
-      journal_.push_back({chunk[k], got[k]});
+      if (exact()) journal_.push_back({chunk[k], got[k]});
       res[todo[k]] = std::move(got[k]);
     }
   }
@@ -121,16 +122,7 @@ std::vector<double> Ledger::evaluate(const std::vector<Genes>& xs) {
   }
   if (!batch.empty()) {
     // the best before the batch, the same however many workers share it (fitness_given_best)
-    const double bar = best_.valid ? best_.eval.fitness : kNoBest;
-    if (exact()) {
-      evaluate_counted(batch, bar);
-    } else {
-      std::vector<Evaluation> res = evaluator_.evaluate(batch, bar);
-      if (res.size() != batch.size())
-        throw std::runtime_error("optim: the evaluator returned " + std::to_string(res.size()) +
-                                 " results for " + std::to_string(batch.size()) + " candidates");
-      for (std::size_t i = 0; i < batch.size(); ++i) count(std::move(batch[i]), res[i]);
-    }
+    evaluate_counted(batch, best_.valid ? best_.eval.fitness : kNoBest);
   }
   std::vector<double> out;
   out.reserve(clipped.size());
