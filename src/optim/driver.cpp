@@ -521,15 +521,12 @@ class Run {
       const std::string archive = j.at("pagmo").get<std::string>();
       if (j.at("pagmo_check").get<std::string>() != hex(fnv1a(archive)))
         damaged(source, "the pagmo archive does not match its check (the file was changed after it was written)");
-      if (j.contains("partial")) {
-        only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
-                          "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check", "partial"},
-                  source);
-        ledger_->preload_journal(journal_at(j.at("partial"), source));
-      } else {
-        only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
-                          "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check"}, source);
+      if (const auto p = j.find("partial"); p != j.end()) {  // the step a budget cut: optional, read and set aside
+        ledger_->preload_journal(journal_at(*p, source));
+        j.erase(p);
       }
+      only_keys(j, "", {"format", "version", "identity", "budget_seconds", "step", "empty_steps", "evaluations",
+                        "sim_seconds", "unused_prefetch", "log_rows", "best", "pagmo", "pagmo_check"}, source);
       if (!(seconds_at(j, "budget_seconds", source) > 0)) damaged(source, "budget_seconds is not positive");
       step_ = count_at(j, "step", source);
       empty_steps_ = count_at(j, "empty_steps", source);
@@ -586,9 +583,11 @@ class Run {
         throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
                                     (theirs.contains(it.key()) ? theirs.at(it.key()).dump() : "missing") +
                                     ", this run's is " + it.value().dump());
-    if (theirs.contains("budget_stop") && !mine.contains("budget_stop"))
-      throw std::invalid_argument(source + ": cannot resume: the checkpoint's budget_stop is " +
-                                  theirs.at("budget_stop").dump() + ", this run's is \"step\" (--budget-stop)");
+    // and nothing the checkpoint's run had that this one lacks (budget_stop "exact" is named only when it is set)
+    for (auto it = theirs.begin(); it != theirs.end(); ++it)
+      if (!mine.contains(it.key()))
+        throw std::invalid_argument(source + ": cannot resume: the checkpoint's " + it.key() + " is " +
+                                    it.value().dump() + ", this run has none (resume with the options it began with)");
   }
 
   // the candidates a cut step evaluated, each as the ledger journalled it
