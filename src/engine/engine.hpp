@@ -114,6 +114,10 @@ class Engine {
   virtual std::uint64_t solver_fallbacks() const = 0;
 };
 
+/// how near the arena wall's inner faces (m) a part must come before a backend collides the wall's boxes at all;
+/// farther, none can touch them (docs/performance.md, "The wall only within reach"). One rule for every backend.
+inline constexpr double kWallReach = 0.5;
+
 /// why a body's state flags the run exploded (not finite, faster than world.explode_speed, spinning faster than
 /// world.explode_spin); empty when it is sound. One rule for every backend.
 std::string unsound(const BodyState& s, const WorldParams& w);

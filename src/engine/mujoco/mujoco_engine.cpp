@@ -591,8 +591,8 @@ class MujocoEngine final : public Engine {
     mj_referenceConstraint(mjm, data);
   }
   // ODE's rule (docs/performance.md, "The wall only within reach"): the wall's boxes take part in the collision
-  // pass only while some part comes within 0.5 m of world.arena_radius. Every box lies beyond the plane of its inner
-  // face, arena_radius from the centre, so a part inside that radius touches none of them. The parts' positions of
+  // pass only while some part comes within kWallReach (0.5 m) of world.arena_radius. Every box lies beyond the
+  // plane of its inner face, arena_radius from the centre, so a part inside that radius touches none of them. The parts' positions of
   // the last kinematics pass are at most one step old, far inside the 0.5 m. A geom with contype and conaffinity 0
   // is left out of MuJoCo's pair search, which otherwise tests every part against the 72 boxes of the world body.
   void wall_within_reach() const {
@@ -601,7 +601,7 @@ class MujocoEngine final : public Engine {
     bool near = false;
     for (const auto& parts : body_id)
       for (int b : parts) near = near || std::hypot(data->xpos[3 * b], data->xpos[3 * b + 1]) + reach >
-                                            sc.world.arena_radius - 0.5;
+                                            sc.world.arena_radius - kWallReach;
     if (near == wall_on) return;
     wall_on = near;
     for (int g : wall_geoms) mjm->geom_contype[g] = mjm->geom_conaffinity[g] = near ? 1 : 0;

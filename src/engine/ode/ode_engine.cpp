@@ -545,7 +545,6 @@ class OdeEngine final : public Engine {
   // true when no module geom's bounding box reaches within kWallReach of the wall's inner faces. Every wall box lies
   // beyond the plane of its inner face, at world.arena_radius from the centre, so a geom whose every point is closer
   // to the centre (horizontally) than that touches none of them. A box that is not finite counts as near.
-  static constexpr double kWallReach = 0.5;  // m
   bool walls_out_of_reach() const {
     if (wall.empty() || g_walls_always_collided.load(std::memory_order_relaxed)) return false;
     const double inside = sc.world.arena_radius - kWallReach;
