@@ -2,12 +2,15 @@
 // (fixed seed) on chain4 and chain8, each evaluated once on ODE and once on MuJoCo in one run, the finer-step re-runs
 // off so that the engines' own cost is compared. CPU time of this process (std::clock).
 //
-//   ./build/bench/modloco_engine_bench [GENOMES]      (default 3 per group and engine)
+//   ./build/bench/modloco_engine_bench [GENOMES] [KEY=VALUE ...]   (default 3 per group and engine)
+//
+// Each KEY=VALUE sets a scenario key for both engines, as --set does (e.g. world.mujoco_cone=pyramidal).
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <string>
 
+#include "modloco/config.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/model.hpp"
 #include "modloco/optim/gait_problem.hpp"
@@ -25,6 +28,15 @@ int main(int argc, char** argv) {
   for (int n : {4, 8}) {
     Scenario s;
     s.locomotion.step_checks = 0;
+    for (int a = 2; a < argc; ++a) {
+      const std::string kv = argv[a];
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "engine_bench: '%s' is not KEY=VALUE\n", argv[a]);
+        return 2;
+      }
+      set_param(s, kv.substr(0, eq), kv.substr(eq + 1), "argument");
+    }
     const WorldState group = optim::load_gait_group(
         std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain" + std::to_string(n) + ".json", s);
     const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);

@@ -88,6 +88,9 @@ struct WorldParams {
                                          ///< ran): contact_erp and contact_cfm as they are
   std::string engine = "ode";       ///< physics engine: "ode", or "mujoco" (MuJoCo 2.2) for the locomotion of an
                                     ///< assembled group only (optimise, evaluate, learn); docs/mujoco.md
+  std::string mujoco_cone = "elliptic";  ///< MuJoCo's friction cone: "elliptic" (mu in every direction, the
+                                         ///< default) or "pyramidal" (faster; mu on the contact's axes, mu/sqrt2 on
+                                         ///< the diagonals); ODE runs ignore it (docs/mujoco.md, "Throughput")
 };
 
 /// the names of a choice as text, each in double quotes when `quoted`: "a", "b" or "c" (or a, b or c)
@@ -106,9 +109,9 @@ inline int choice_index(const std::vector<const char*>& allowed, std::string_vie
   return -1;
 }
 
-/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels, engine) that names
-/// nothing known, as (key, message); an empty key when all are known. One list for the configuration's check and
-/// the World's.
+/// The first of the world's named choices (solver, step_fallback, model, fast_solver, fast_wheels, engine,
+/// mujoco_cone) that names nothing known, as (key, message); an empty key when all are known. One list for the
+/// configuration's check and the World's.
 inline std::pair<std::string, std::string> world_choice_problem(const WorldParams& w) {
   struct Choice {
     const char* key;
@@ -120,7 +123,8 @@ inline std::pair<std::string, std::string> world_choice_problem(const WorldParam
                             {"world.model", &w.model, {"reference", "fast"}},
                             {"world.fast_solver", &w.fast_solver, {"step", "quickstep"}},
                             {"world.fast_wheels", &w.fast_wheels, {"driven", "cylinders", "bodies"}},
-                            {"world.engine", &w.engine, {"ode", "mujoco"}}};
+                            {"world.engine", &w.engine, {"ode", "mujoco"}},
+                            {"world.mujoco_cone", &w.mujoco_cone, {"elliptic", "pyramidal"}}};
   for (const Choice& c : choices)
     if (choice_index(c.allowed, *c.value) < 0) return {c.key, "'" + *c.value + "' is not " + choice_list(c.allowed)};
   return {};

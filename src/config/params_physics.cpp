@@ -81,6 +81,10 @@ void register_physics_params(ParamRegistry& r) {
         "\"ode\", or \"mujoco\" (MuJoCo 2.2) for a group's locomotion only: optimise, evaluate, learn "
         "(docs/mujoco.md)");
   r.quiet_at_default();  // added 2026-12-17: the dumps and hashes of ODE runs are those of before
+  r.add("world.mujoco_cone", &S::world, &WorldParams::mujoco_cone, 0, 0, "",
+        "MuJoCo's friction cone: \"elliptic\" (mu in every direction) or \"pyramidal\" (faster, friction further "
+        "from ODE's; docs/mujoco.md)");
+  r.quiet_at_default();  // added 2026-12-22
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

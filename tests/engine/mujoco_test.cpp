@@ -143,12 +143,16 @@ TEST(MujocoEngine, ADroppedGroupLandsAndRestsOnBothEngines) {
 
 
 namespace {
-// the group pushed at `speed` along x with its joints held: how far its centre of mass slides in 1 s (m)
-double slide(const std::string& engine, double speed) {
+// the group pushed at `speed` along x (or along the diagonal of x and y) with its joints held, on MuJoCo's
+// friction cone `cone`: how far its centre of mass slides in 1 s (m)
+double slide(const std::string& engine, double speed, bool diagonal = false, const std::string& cone = "elliptic") {
   WorldState g = chain(4);
+  const double c = diagonal ? std::sqrt(0.5) : 1.0;
   for (ModuleState& m : g.modules)
-    for (BodyState& b : m.bodies) b.linvel = {speed, 0, 0};
-  World w(moving(engine), g);
+    for (BodyState& b : m.bodies) b.linvel = {c * speed, diagonal ? c * speed : 0.0, 0};
+  Scenario s = moving(engine);
+  s.world.mujoco_cone = cone;
+  World w(s, g);
   hold(w, g);
   const Vec3 c0 = w.centre_of_mass();
   w.advance_to(1);
@@ -166,6 +170,24 @@ TEST(MujocoEngine, ASlidingGroupStopsWhereCoulombFrictionSays) {
   EXPECT_NEAR(o, expected, 0.25 * expected);
   EXPECT_NEAR(m, expected, 0.25 * expected);
   RecordProperty("slide_mm", std::to_string(1000 * o) + " / " + std::to_string(1000 * m));
+}
+
+// world.mujoco_cone = "pyramidal" gives MuJoCo its pyramid of friction: mu along the contact's two tangent axes
+// (the world's x and y on the flat ground), mu / sqrt 2 along their diagonals, so a diagonal slide goes about
+// sqrt 2 times as far as on the elliptic cone (mu in every direction); along x the two cones agree. The key is
+// absent from the dump at its default, and a name it does not know is refused
+TEST(MujocoEngine, ThePyramidalConeHoldsLessFrictionAlongTheDiagonal) {
+  Scenario s;
+  EXPECT_EQ(dump_toml(s).find("mujoco_cone"), std::string::npos);
+  s.world.mujoco_cone = "pyramid";
+  EXPECT_THROW(validate(s), ConfigError);
+  if (!mujoco_available()) GTEST_SKIP() << "built without MuJoCo";
+  const double v = 0.3, expected = v * v / (2 * 0.3 * 9.81);
+  const double elliptic = slide("mujoco", v, true), pyramid = slide("mujoco", v, true, "pyramidal");
+  EXPECT_NEAR(elliptic, expected, 0.25 * expected);
+  EXPECT_NEAR(pyramid / elliptic, std::sqrt(2.0), 0.2);
+  EXPECT_NEAR(slide("mujoco", v, false, "pyramidal"), slide("mujoco", v), 0.1 * expected);
+  RecordProperty("diagonal_slide_mm", std::to_string(1000 * elliptic) + " / " + std::to_string(1000 * pyramid));
 }
 
 

@@ -524,7 +524,7 @@ class MujocoEngine final : public Engine {
     o << "<compiler angle='radian' inertiafromgeom='true'/>";
     o << "<size njmax='" << 200 + 120 * module_count() << "' nconmax='" << 50 + 40 * module_count() << "'/>";
     o << "<option timestep='" << num(model.step) << "' gravity='0 0 " << num(-w.gravity)
-      << "' integrator='Euler' cone='elliptic' solver='Newton' iterations='50' tolerance='1e-8'/>";
+      << "' integrator='Euler' cone='" << w.mujoco_cone << "' solver='Newton' iterations='50' tolerance='1e-8'/>";
     o << "<default><geom condim='3' friction='" << num(w.mu_body) << " 0 0' solref='" << contact_solref()
       << "' solimp='" << num(kContactImpedance) << " " << num(kContactImpedance) << " 0.001'/>"
       << "<joint solreflimit='" << num(2 * model.step) << " 1' solimplimit='" << num(kStopImpedance) << " "
