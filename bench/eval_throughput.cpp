@@ -10,7 +10,9 @@
 // the same double (the wall change may not move a bit). CPU time of this process per evaluation.
 //
 //   ./build/bench/modloco_eval_throughput [--group FILE] [--genomes N] [--batch B] [--seed S]
-//                                         [--encoding harmonic|network] [--gaits FILE...]
+//                                         [--encoding harmonic|network] [--gaits FILE...] [--stop-on-reject]
+// --stop-on-reject adds a third pass, "stop": "new" with locomotion.stop_on_reject, whose verdicts and fitnesses
+// must equal new's (and its distances too, except for a run ended before its distance was measured).
 #include <time.h>
 
 #include <cmath>
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   Encoding enc = Encoding::harmonic;
   std::vector<std::string> gaits;
+  bool with_stop = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -81,6 +84,7 @@ int main(int argc, char** argv) {
     else if (a == "--batch") batch = std::max(1, std::atoi(next().c_str()));
     else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
     else if (a == "--encoding") enc = parse_encoding(next());
+    else if (a == "--stop-on-reject") with_stop = true;
     else if (a == "--gaits") {
       while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) gaits.push_back(argv[++i]);
     } else {
@@ -126,38 +130,65 @@ int main(int argc, char** argv) {
     o.cpu = cpu_now() - t0;
     old_runs.push_back(std::move(o));
   }
-  // new: the wall within reach only, the re-runs only above the best before the batch
+  // new: the wall within reach only, the re-runs only above the best before the batch; "stop": the same, with
+  // locomotion.stop_on_reject (a run ends at the first step after which an honesty check has fired)
   detail::set_walls_always_collided(false);
-  std::vector<Outcome> new_runs;
-  double best = -std::numeric_limits<double>::infinity(), bar = best;
-  for (const Candidate& c : cands) {
-    if (c.batch_start) bar = best;
-    const double t0 = cpu_now();
-    Outcome o{evaluate_genes_for_best(c.s, group, c.e, c.genes, bar), 0};
-    o.cpu = cpu_now() - t0;
-    best = std::max(best, o.ev.fitness);
-    new_runs.push_back(std::move(o));
-  }
+  auto best_pass = [&](bool stop) {
+    std::vector<Outcome> runs;
+    double best = -std::numeric_limits<double>::infinity(), bar = best;
+    for (const Candidate& c : cands) {
+      if (c.batch_start) bar = best;
+      Scenario s = c.s;
+      s.locomotion.stop_on_reject = stop;
+      const double t0 = cpu_now();
+      Outcome o{evaluate_genes_for_best(s, group, c.e, c.genes, bar), 0};
+      o.cpu = cpu_now() - t0;
+      best = std::max(best, o.ev.fitness);
+      runs.push_back(std::move(o));
+    }
+    return runs;
+  };
+  const std::vector<Outcome> new_runs = best_pass(false);
+  const std::vector<Outcome> stop_runs = with_stop ? best_pass(true) : std::vector<Outcome>{};
 
-  std::printf("%-26s %10s %10s %-34s %-34s %8s %8s\n", "gait", "old_m", "new_m", "old_verdict", "new_verdict",
+  std::printf("%-26s %10s %10s %-34s %-34s %8s %8s", "gait", "old_m", "new_m", "old_verdict", "new_verdict",
               "old_cpu", "new_cpu");
-  double cpu_old = 0, cpu_new = 0, sim_old = 0, sim_new = 0;
-  int differ = 0, moved = 0;
+  if (with_stop) std::printf(" %8s %8s %8s", "stop_cpu", "new_sim", "stop_sim");
+  std::printf("\n");
+  double cpu_old = 0, cpu_new = 0, cpu_stop = 0, sim_old = 0, sim_new = 0, sim_stop = 0;
+  int differ = 0, moved = 0, stop_differ = 0, stopped = 0, shortened = 0;
   for (std::size_t i = 0; i < cands.size(); ++i) {
     const Evaluation& a = old_runs[i].ev;
     const Evaluation& b = new_runs[i].ev;
     const bool same = a.rejected == b.rejected;  // "unchecked" counts as accepted
     differ += !same;
     moved += a.distance != b.distance;  // the full-step run must be the same double
+    bool stop_same = true;
+    if (with_stop) {
+      const Evaluation& c = stop_runs[i].ev;
+      // the same verdict and fitness as "new"; the same distance unless the run was ended before it was measured
+      stop_same = c.rejected == b.rejected && c.fitness == b.fitness && c.step_check_skipped == b.step_check_skipped &&
+                  (c.stopped_early || c.distance == b.distance);
+      stop_differ += !stop_same;
+      stopped += c.stopped_early;
+      shortened += c.sim_seconds < b.sim_seconds;
+    }
     if (i < random_count) {
       cpu_old += old_runs[i].cpu;
       cpu_new += new_runs[i].cpu;
       sim_old += a.sim_seconds;
       sim_new += b.sim_seconds;
+      if (with_stop) {
+        cpu_stop += stop_runs[i].cpu;
+        sim_stop += stop_runs[i].ev.sim_seconds;
+      }
     }
-    std::printf("%-26s %10.6f %10.6f %-34s %-34s %8.2f %8.2f%s\n", cands[i].name.c_str(), a.distance, b.distance,
-                verdict(a).c_str(), verdict(b).c_str(), old_runs[i].cpu, new_runs[i].cpu,
-                same ? "" : "  <- verdicts differ");
+    std::printf("%-26s %10.6f %10.6f %-34s %-34s %8.2f %8.2f", cands[i].name.c_str(), a.distance, b.distance,
+                verdict(a).c_str(), verdict(b).c_str(), old_runs[i].cpu, new_runs[i].cpu);
+    if (with_stop)
+      std::printf(" %8.2f %8.2f %8.2f%s", stop_runs[i].cpu, b.sim_seconds, stop_runs[i].ev.sim_seconds,
+                  stop_runs[i].ev.stopped_early ? " stopped" : "");
+    std::printf("%s%s\n", same ? "" : "  <- verdicts differ", stop_same ? "" : "  <- stop differs from new");
   }
   const double n = static_cast<double>(random_count);
   std::printf("\n%zu random %s genomes of %s, batches of %d (new: the bar is the best before each batch)\n",
@@ -167,7 +198,15 @@ int main(int argc, char** argv) {
   std::printf("new: %.1f CPU s, %.0f simulated s, %.0f evaluations per core-hour\n", cpu_new, sim_new,
               3600 * n / cpu_new);
   std::printf("ratio new/old evaluations per core-hour: %.2f\n", cpu_old / cpu_new);
+  if (with_stop) {
+    std::printf("stop: %.1f CPU s, %.0f simulated s, %.0f evaluations per core-hour\n", cpu_stop, sim_stop,
+                3600 * n / cpu_stop);
+    std::printf("ratio stop/old evaluations per core-hour: %.2f\n", cpu_old / cpu_stop);
+    std::printf("stop: %d of %zu evaluations ended early, %d cost fewer simulated seconds than in new (re-runs "
+                "included); rows whose verdict, fitness or measured distance differ from new: %d\n",
+                stopped, cands.size(), shortened, stop_differ);
+  }
   std::printf("verdicts that differ (all rows): %d of %zu; full-step distances that moved: %d\n", differ, cands.size(),
               moved);
-  return moved ? 1 : 0;
+  return moved || stop_differ ? 1 : 0;
 }

@@ -16,6 +16,8 @@
 # with different budgets are compared over the same time; the re-score is still of each run's final best.json.
 # --set passes a scenario key to every optimise run (repeatable); --tag names the runs ALGO+TAG-sSEED, so that
 # runs of the same algorithm with other keys can share DIR and its report (bench/phase_genome_race.sh).
+# `run` also samples each run's CPU seconds against its log.csv's length (DIR/ALGO-sSEED.cpulog), from which
+# `report` gives the CPU time to each distance, its median, and the evaluations per core-hour of each algorithm.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 mode=${1:-}; shift || true
@@ -39,9 +41,30 @@ one_run() {  # algo seed
   if [ -f "$dir/best.json" ] && grep -q '"status": "complete"' "$dir/best.json"; then return 0; fi
   local resume=""
   [ -f "$dir/checkpoint" ] && resume=--resume
+  # the CPU seconds of earlier sessions of this run, so that DIR/ALGO-sSEED.cpulog stays cumulative
+  local before
+  before=$(awk 'NF == 2 && $1 ~ /^[0-9.]+$/ { s += $1 + $2 } END { printf "%.2f", s + 0 }' "$dir.cpu" 2>/dev/null ||
+           echo 0)
   /usr/bin/time -a -f "%U %S" -o "$dir.cpu" nice -n 10 "$modloco" optimise --group "$group" --algo "$1" \
-    --budget "$budget" --seed "$2" --jobs 1 --out "$dir" $resume $sets > "$dir.out" 2>&1 ||
-    echo "locomotion_race.sh: $1 seed $2 failed, see $dir.out" >&2
+    --budget "$budget" --seed "$2" --jobs 1 --out "$dir" $resume $sets > "$dir.out" 2>&1 &
+  local tpid=$! pid="" tick
+  tick=$(getconf CLK_TCK)
+  # every half second while it runs: the lines of its log.csv and its CPU seconds so far (user + sys of the optimise
+  # process and its waited-for children, from /proc), one line "LINES CPU" when the line count has grown, so that
+  # `report` can give the CPU time at which a distance was reached (to half a second of wall time)
+  local last=-1
+  while kill -0 "$tpid" 2> /dev/null; do
+    [ -n "$pid" ] || pid=$(ps -o pid= --ppid "$tpid" | head -1 | tr -d ' ')
+    if [ -n "$pid" ] && [ -r "/proc/$pid/stat" ] && [ -f "$dir/log.csv" ]; then
+      local lines cpu
+      lines=$(wc -l < "$dir/log.csv")
+      cpu=$(awk -v t="$tick" -v b="$before" '{ sub(/^.*\) /, ""); printf "%.2f", b + ($12 + $13 + $14 + $15) / t }' \
+            "/proc/$pid/stat" 2> /dev/null || true)
+      if [ -n "$cpu" ] && [ "$lines" != "$last" ]; then echo "$lines $cpu" >> "$dir.cpulog"; last=$lines; fi
+    fi
+    sleep 0.5
+  done
+  wait "$tpid" || echo "locomotion_race.sh: $1 seed $2 failed, see $dir.out" >&2
   tail -2 "$dir.out" | head -1
 }
 
@@ -70,9 +93,15 @@ for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
     algo, seed = re.match(r"(.*)-s(\d+)$", os.path.basename(d)).groups()
     best = json.load(open(os.path.join(d, "best.json")))
     rows = [r for r in csv.DictReader(open(os.path.join(d, "log.csv"))) if float(r["sim_seconds"]) <= horizon]
-    reach = {}
+    reach, reach_cpu = {}, {}
+    # DIR/ALGO-sSEED.cpulog (written by `run`): "LINES CPU" samples, CPU seconds when log.csv had LINES lines
+    samples = [tuple(map(float, l.split())) for l in (open(d + ".cpulog").read().splitlines()
+               if os.path.exists(d + ".cpulog") else []) if re.fullmatch(r"[0-9]+ [0-9.]+", l.strip())]
     for t in thresholds:  # the first logged step whose best so far is at least t (a step's end, not the evaluation)
-        reach[t] = next((float(r["sim_seconds"]) for r in rows if float(r["best"]) >= t), None)
+        k = next((k for k, r in enumerate(rows) if float(r["best"]) >= t), None)
+        reach[t] = float(rows[k]["sim_seconds"]) if k is not None else None
+        # the first sample that saw that row (header + k + 1 lines); None without samples
+        reach_cpu[t] = next((c for n, c in samples if n >= k + 2), None) if k is not None else None
     ev = subprocess.run([modloco, "evaluate", "--params", os.path.join(d, "best.json")], capture_output=True, text=True)
     m = re.search(r"^fitness (\S+)", ev.stdout, re.M)
     rescored = float(m.group(1)) if m else float("nan")
@@ -82,7 +111,8 @@ for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
     best_h = max((float(r["best"]) for r in rows), default=0.0)  # the best so far at the horizon
     runs.setdefault(algo, []).append(dict(seed=int(seed), best=best["fitness"], best_h=best_h,
         budget=min(best["sim_seconds"], horizon), total=best["sim_seconds"],
-        evals=best["evaluations"], status=best["status"], reach=reach, rescored=rescored, code=ev.returncode,
+        evals=best["evaluations"], status=best["status"], reach=reach, reach_cpu=reach_cpu, rescored=rescored,
+        code=ev.returncode, cpulog=bool(samples),
         found=best["found_at"]["sim_seconds"], cpu=sum(cpu) if cpu else float("nan")))
 lines = (["Logs read up to %s of simulated time." % fmt(horizon)] if horizon != float("inf") else []) + [
          "| algorithm | seeds | simulated per run | best distance per seed (m / 20 s) | " +
@@ -109,11 +139,28 @@ for algo in ["sa", "ga", "ga-phase", "random", "cmaes"] + sorted(set(runs) - {"s
 text = "\n".join(lines) + "\n"
 print(text, end="")
 detail = ["", "Each run's final best.json (not cut at the horizon):", "",
-          "| run | best (m) | found at | simulated | evaluations | status | evaluate exit |", "|---|---|---|---|---|---|---|"]
+          "| run | best (m) | found at | simulated | evaluations | status | evaluate exit | CPU | evaluations per core-hour | "
+          + " | ".join("CPU to %g m" % t for t in thresholds) + " |", "|---" * (9 + len(thresholds)) + "|"]
+def cpu_cell(r, t):
+    if r["reach"][t] is None: return "-"
+    return "%.0f s" % r["reach_cpu"][t] if r["reach_cpu"][t] is not None else "?"
 for algo, rs in sorted(runs.items()):
     for r in sorted(rs, key=lambda r: r["seed"]):
-        detail.append("| %s seed %d | %.4f | %s | %s | %d | %s | %d |" % (
-            algo, r["seed"], r["best"], fmt(r["found"]), fmt(r["total"]), r["evals"], r["status"], r["code"]))
+        detail.append("| %s seed %d | %.4f | %s | %s | %d | %s | %d | %.0f s | %.0f | %s |" % (
+            algo, r["seed"], r["best"], fmt(r["found"]), fmt(r["total"]), r["evals"], r["status"], r["code"],
+            r["cpu"], 3600 * r["evals"] / r["cpu"] if r["cpu"] > 0 else float("nan"),
+            " | ".join(cpu_cell(r, t) for t in thresholds)))
+for algo, rs in sorted(runs.items()):  # per algorithm: evaluations per core-hour over all its runs, and CPU medians
+    ev_sum, cpu_sum = sum(r["evals"] for r in rs), sum(r["cpu"] for r in rs)
+    parts = ["%s: %d evaluations in %.0f CPU s, %.0f per core-hour" % (algo, ev_sum, cpu_sum, 3600 * ev_sum / cpu_sum)]
+    if all(r["cpulog"] for r in rs):
+        for t in thresholds:  # censored median in CPU time, as the simulated-time one
+            times = sorted(r["reach_cpu"][t] if r["reach"][t] is not None else float("inf") for r in rs)
+            med = statistics.median_low(times) if len(rs) % 2 == 0 else times[len(rs) // 2]
+            parts.append("to %g m: CPU median %s (%d of %d)" % (t, "%.0f s" % med if med != float("inf") else
+                         "> %.0f s" % min(r["cpu"] for r in rs), sum(x != float("inf") for x in times), len(rs)))
+    detail.append("")
+    detail.append("- " + "; ".join(parts))
 print("\n".join(detail))
 open(os.path.join(out, "report.md"), "w").write(text + "\n".join(detail) + "\n")
 PY

@@ -103,6 +103,9 @@ struct Evaluation {
   /// the finer-step re-runs were due (an accepted distance above half_step_min) but left out, because the distance
   /// did not beat the bar evaluate_genes_for_best was given (locomotion.step_check_policy = "best")
   bool step_check_skipped = false;
+  /// the run was ended before its end because an honesty check had fired (locomotion.stop_on_reject); its distance
+  /// was not measured (0)
+  bool stopped_early = false;
   // what the network pre-test measured (network and phase encodings; -1 when it did not run or not to the end)
   double pretest_peak = -1;    ///< largest |x| of any oscillator over the pre-test's second half (rad)
   double pretest_growth = -1;  ///< largest amplitude A_k / sqrt(E_k) over the pre-test's second half (1)

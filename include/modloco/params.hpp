@@ -302,6 +302,11 @@ struct LocomotionParams {
   /// half_step_min, or only the "best": a gait whose full-step distance beats the best fitness the run had before
   /// the gait's batch (docs/locomotion.md, "Which evaluations re-run"). `modloco evaluate` always checks fully
   std::string step_check_policy = "every";
+  /// end an evaluation (or a finer-step re-run) at the first step after which one of the honesty checks above has
+  /// fired: its fitness is 0 whatever follows, so the rest of the run is not simulated. The same verdict and fitness,
+  /// fewer simulated seconds; the reason names the first check in the table order among those fired by then, and the
+  /// distance of such a gait is not measured (0). docs/locomotion.md, "Ending a rejected run early"
+  bool stop_on_reject = false;
 };
 
 /// every parameter of one scenario

@@ -43,6 +43,9 @@ void register_locomotion_params(ParamRegistry& r) {
   r.add("locomotion.step_check_policy", &S::locomotion, &L::step_check_policy, 0, 0, "",
         "optimisers re-run at finer steps \"every\" gait or only one that beats the \"best\" so far");
   r.quiet_at_default();
+  r.add("locomotion.stop_on_reject", &S::locomotion, &L::stop_on_reject, 0, 1, "",
+        "end an evaluation at the first step an honesty check has fired");
+  r.quiet_at_default();
 }
 
 }  // namespace modloco::detail

@@ -335,6 +335,8 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
       },
       [&](std::size_t k) { return (1 - blend) * hold[k] + blend * drive.x(k); });
   for (int m = 0; m < w.module_count(); ++m) w.set_controller(m, drive_ctl);
+  // locomotion.stop_on_reject: the measures only grow, so a check that has fired stays fired to the end
+  const bool stop_on_reject = L.stop_on_reject && !L.allow_artifacts;
   for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
     w.step();
     if (drive_ctl->diverged()) {
@@ -345,6 +347,11 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     if (observer) observer->step(w);
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     meter.observe(w, ev);  // the honesty measures, over the transition and the evaluation
+    // an explosion in this very step is the reason, as it is for a run to the end
+    if (stop_on_reject && !w.exploded() && detail::honesty_fired(ev, L)) {
+      ev.stopped_early = i + 1 < blend_steps + eval_steps;
+      break;
+    }
   }
   if (observer) observer->end(w);
   // a diverged network is found during the step it diverged in, which the World then finished with the commands
@@ -356,6 +363,11 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     ev.reason = "exploded: " + w.explosion();
   }
   if (ev.rejected) return ev;
+  if (ev.stopped_early) {  // fitness 0 whatever followed; the distance was not measured
+    ev.rejected = true;
+    ev.reason = detail::honesty_verdict(ev, L);
+    return ev;
+  }
   const Vec3 p1 = w.centre_of_mass();
   ev.distance = std::hypot(p1[0] - p0[0], p1[1] - p0[1]);
   ev.fitness = ev.distance;
