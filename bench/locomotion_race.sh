@@ -102,12 +102,15 @@ for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
         reach[t] = float(rows[k]["sim_seconds"]) if k is not None else None
         # the first sample that saw that row (header + k + 1 lines); None without samples
         reach_cpu[t] = next((c for n, c in samples if n >= k + 2), None) if k is not None else None
+    # a row that no sample saw (written in the run's last half second) gets the run's total CPU, below
     ev = subprocess.run([modloco, "evaluate", "--params", os.path.join(d, "best.json")], capture_output=True, text=True)
     m = re.search(r"^fitness (\S+)", ev.stdout, re.M)
     rescored = float(m.group(1)) if m else float("nan")
     # /usr/bin/time appends "user sys" per session (and a line of its own when the command failed or was killed)
     cpu = [float(x) for l in (open(d + ".cpu").read().splitlines() if os.path.exists(d + ".cpu") else [])
            if re.fullmatch(r"[0-9.]+ [0-9.]+", l.strip()) for x in l.split()]
+    for t in thresholds:
+        if reach[t] is not None and reach_cpu[t] is None and cpu: reach_cpu[t] = sum(cpu)
     best_h = max((float(r["best"]) for r in rows), default=0.0)  # the best so far at the horizon
     runs.setdefault(algo, []).append(dict(seed=int(seed), best=best["fitness"], best_h=best_h,
         budget=min(best["sim_seconds"], horizon), total=best["sim_seconds"],
