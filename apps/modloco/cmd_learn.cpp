@@ -119,6 +119,15 @@ void add_learn_command(CLI::App& app, Action& action) {
   cmd->add_option("--window-step-checks", ls.window_step_checks,
                   "finer-step re-runs of every window (h/2, h/4, ...); a new best gets locomotion.step_checks")
       ->capture_default_str();
+  cmd->add_option("--remeasure", ls.remeasure,
+                  "random: every N-th window runs the best point again and its reward becomes the mean of its "
+                  "windows (0: never)")
+      ->capture_default_str()
+      ->type_name("N");
+  cmd->add_option("--restart", ls.restart,
+                  "random: after N windows without a new best point, start again from a fresh random point (0: never)")
+      ->capture_default_str()
+      ->type_name("N");
   cmd->add_option("--perturb", o->perturb,
                   "change the world once --perturb-at is reached: freeze:M, slope[:DEG], rough[:H], heavy:M[:F] "
                   "(docs/learning.md)")

@@ -84,6 +84,14 @@ struct LearnSettings {
   /// finer-step re-runs of every window (h/2, ...); a window that would be the new best gets
   /// locomotion.step_checks of them, as off-line evaluation does
   int window_step_checks = 1;
+  /// random: every `remeasure`-th window runs the current best point again (probe "again" in the log) and its
+  /// reward becomes the mean of all its measurements, so that one lucky window cannot hold the search (0: never,
+  /// as the seed's algorithm; else at least 2)
+  int remeasure = 0;
+  /// random: after this many windows without a new best point the search starts again from a fresh uniform point
+  /// (probe "restart"; stream "learn-restart", index = the restart's number); best.json keeps the best so far
+  /// (0: never)
+  int restart = 0;
   Perturbation perturb;          ///< the change of the world made once `perturb_at` is reached (none: never)
   double perturb_at = 0;         ///< simulated learning time after which the world is changed (s)
   /// the budget counts the finer-step re-runs' simulated time too, as the off-line optimisers' budget does (the

@@ -77,6 +77,8 @@ json settings_json(const LearnSettings& ls) {
   if (ls.budget_counts_checks) j["budget_counts_checks"] = true;  // likewise: only where it was asked for
   if (ls.verify != LearnVerify::off) j["verify"] = to_string(ls.verify);  // off: the identity of earlier versions
   if (ls.record) j["record"] = ls.record_file;
+  if (ls.remeasure != 0) j["remeasure"] = ls.remeasure;  // both absent at 0: the identity of earlier versions
+  if (ls.restart != 0) j["restart"] = ls.restart;
   return j;
 }
 
@@ -164,7 +166,11 @@ Perturbation perturbation_from(const json& j) {
 // what the learners know between windows; all of it goes into the checkpoint
 struct LearnerState {
   std::vector<double> theta;  // spsa: the estimate; random: the best point
-  double theta_reward = -1;   // random: the reward theta earned (-1: not measured yet)
+  double theta_reward = -1;   // random: the reward theta earned (-1: not measured yet); the mean with remeasure
+  std::uint64_t theta_measures = 0;  // random: how many windows that mean is over
+  std::uint64_t stall = 0;    // random: windows since theta last changed (LearnSettings::restart)
+  std::uint64_t restarts = 0; // random: fresh starts so far
+  bool again = false;         // random: this window re-measures theta (set by propose, read by learn)
   std::uint64_t iteration = 0;
   bool minus_next = false;    // spsa: the plus probe of this iteration has run
   std::vector<int> delta;     // spsa: the iteration's perturbation directions
@@ -192,9 +198,15 @@ struct LearnerState {
             {"log_rows", log_rows}};
   }
   // only with a perturbation, so that a run without one writes the checkpoint it always wrote
-  json to_json(bool with_perturbation, const ReplayState* replay) const {
+  // likewise the re-measurement and restart state only with remeasure or restart
+  json to_json(bool with_perturbation, const ReplayState* replay, bool with_search) const {
     json j = to_json();
     if (with_perturbation) j["perturbed"] = perturbed;
+    if (with_search) {
+      j["theta_measures"] = theta_measures;
+      j["stall"] = stall;
+      j["restarts"] = restarts;
+    }
     if (replay) j["record"] = replay->to_json();
     return j;
   }
@@ -220,6 +232,9 @@ struct LearnerState {
     best_time = j.at("best_time").get<double>();
     log_rows = j.at("log_rows").get<std::uint64_t>();
     perturbed = j.value("perturbed", false);
+    theta_measures = j.value("theta_measures", std::uint64_t{0});
+    stall = j.value("stall", std::uint64_t{0});
+    restarts = j.value("restarts", std::uint64_t{0});
   }
 };
 
@@ -241,7 +256,23 @@ class Learner {
     const std::size_t n = st.theta.size();
     st.candidate = st.theta;
     if (ls_.method == LearnMethod::random) {
+      st.again = false;
       if (st.theta_reward < 0) return "start";
+      if (ls_.restart > 0 && st.stall >= static_cast<std::uint64_t>(ls_.restart)) {
+        // stuck: a fresh point, measured in this window and taken whatever it earns, as the start is
+        ++st.restarts;
+        Rng fresh(derive_seed(ls_.seed, st.restarts, "learn-restart"));
+        for (double& x : st.theta) x = fresh.uniform();
+        st.theta_reward = -1;
+        st.theta_measures = 0;
+        st.stall = 0;
+        st.candidate = st.theta;
+        return "restart";
+      }
+      if (ls_.remeasure > 0 && (st.windows + 1) % static_cast<std::uint64_t>(ls_.remeasure) == 0) {
+        st.again = true;  // the candidate is theta itself
+        return "again";
+      }
       for (std::size_t m = 0; m + 1 < blocks_.size(); ++m)
         for (std::size_t k = blocks_[m]; k < blocks_[m + 1]; ++k) {
           const double x = st.theta[k] + ls_.sigma * st.module_rngs[m].normal();
@@ -266,9 +297,20 @@ class Learner {
     const std::size_t n = st.theta.size();
     const std::vector<double> before = st.theta;
     if (ls_.method == LearnMethod::random) {
-      if (reward > st.theta_reward) {
+      if (st.again) {
+        // the mean of every window theta ran (a window in which a check fired counts with its 0)
+        const double n = static_cast<double>(st.theta_measures);
+        st.theta_reward = (st.theta_reward * n + reward) / (n + 1);
+        ++st.theta_measures;
+        ++st.stall;
+        st.again = false;
+      } else if (reward > st.theta_reward) {
         st.theta = st.candidate;
         st.theta_reward = reward;
+        st.theta_measures = 1;
+        st.stall = 0;
+      } else {
+        ++st.stall;
       }
     } else if (!st.minus_next) {
       st.plus = st.candidate;
@@ -530,6 +572,9 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
     std::string verdict = r.verdict;   // the log's verdict: why `earned` is 0
     double rest = -1;                  // the from-rest score (m per reward_time; -1: not checked)
     std::string rest_verdict;
+    // a re-measured best point passed from rest already with the score that is the best: checking it again
+    // would find the same (evaluate_genes is deterministic)
+    if (better && probe == "again" && st.candidate == st.best_genes) better = false;
     if (better && ls.verify != LearnVerify::off) {
       // the candidate best scored again from rest, as `modloco evaluate` scores its best.json; its simulated
       // time counts with the finer-step re-runs' (docs/learning.md, "Confirmed from rest")
@@ -605,7 +650,8 @@ LearnResult run_learning(const Scenario& s, const WorldState& group, const std::
                      {"settings", identity["settings"]},
                      {"config_hash", hash},
                      {"group_hash", identity["group_hash"]},
-                     {"learner", st.to_json(perturbing, ls.record ? &replay : nullptr)},
+                     {"learner", st.to_json(perturbing, ls.record ? &replay : nullptr,
+                                            ls.remeasure != 0 || ls.restart != 0)},
                      {"world", world_to_text(snap.world, hash)},
                      {"running", snap.running ? json(*snap.running) : json(nullptr)},
                      {"settled_height", snap.settled_height},

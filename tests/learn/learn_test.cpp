@@ -492,3 +492,87 @@ TEST(Learn, AWindowThatFailsFromRestIsNotKeptAsTheBest) {
     EXPECT_NE(std::string(e.what()).find("resume it with --verify off"), std::string::npos) << e.what();
   }
 }
+
+// --remeasure and --restart (docs/learning.md, "Re-measuring and restarts"): every N-th window of the random search
+// runs its best point again and that point's reward becomes the mean of its windows; after N windows without a new
+// best point the search starts from a fresh point. A killed run with both resumes exactly.
+TEST(Learn, TheRandomSearchReMeasuresItsBestPointAndRestartsWhenStuck) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  auto rows = [](const fs::path& log) {
+    std::vector<std::vector<std::string>> r;
+    std::istringstream in(slurp(log));
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::size_t a = 0;
+      for (int k = 0; k < 6; ++k) {
+        const std::size_t c = line.find(',', a);
+        f.push_back(line.substr(a, c - a));
+        a = c + 1;
+      }
+      r.push_back(f);  // window, time_s, checks_s, probe, reward, best
+    }
+    return r;
+  };
+  auto online = [](const fs::path& f) {
+    return nlohmann::json::parse(slurp(f))["meta"]["online_reward"].get<double>();
+  };
+  LearnSettings ls = short_settings(LearnMethod::random);
+  ls.remeasure = 3;
+  ls.restart = 2;
+  ls.verify = LearnVerify::off;  // (no from-rest checks: they do not touch the learner here, and cost seconds)
+  const fs::path whole = fresh("restart_whole"), cut = fresh("restart_cut");
+  run_learning(s, g, kGroup, ls, 15.5, whole, false);
+  const auto w = rows(whole / "log.csv");
+  ASSERT_EQ(w.size(), 10u);
+  // the labels the rule gives, replayed from the rewards the log has, and the best point's reward at the end
+  int restarts = 0, agains = 0;
+  double best_point = -1;
+  std::size_t n = 0, stall = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    std::string label = "probe";
+    if (best_point < 0) {
+      label = "start";
+    } else if (stall >= 2) {
+      label = "restart";
+      best_point = -1;
+      stall = 0;
+      ++restarts;
+    } else if ((i + 1) % 3 == 0) {
+      label = "again";
+      ++agains;
+    }
+    EXPECT_EQ(w[i][3], label) << "window " << i;
+    const double x = std::stod(w[i][4]);
+    if (label == "again") {
+      best_point = (best_point * n + x) / (n + 1);
+      ++n;
+      ++stall;
+    } else if (x > best_point) {
+      best_point = x;
+      n = 1;
+      stall = 0;
+    } else {
+      ++stall;
+    }
+  }
+  EXPECT_GE(restarts, 1);
+  EXPECT_GE(agains, 1);
+  EXPECT_NEAR(online(whole / "final.json"), best_point, 1e-5) << "the best point's reward: the mean of its windows";
+  // killed after the sixth window and resumed: the same files
+  const LearnResult first =
+      run_learning(s, g, kGroup, ls, 15.5, cut, false, [](const LearnStep& st) { return st.window < 5; });
+  EXPECT_FALSE(first.finished);
+  run_learning(s, g, kGroup, ls, 15.5, cut, true);
+  for (const char* f : {"log.csv", "final.json", "checkpoint"}) EXPECT_EQ(slurp(whole / f), slurp(cut / f)) << f;
+  EXPECT_EQ(LearnSettings{}.remeasure, 0) << "the seed's search by default";
+  EXPECT_EQ(LearnSettings{}.restart, 0);
+  LearnSettings bad = short_settings(LearnMethod::spsa);
+  bad.restart = 3;
+  EXPECT_EQ(bad.problem().rfind("restart:", 0), 0u);
+  bad = short_settings(LearnMethod::random);
+  bad.remeasure = 1;
+  EXPECT_EQ(bad.problem().rfind("remeasure:", 0), 0u);
+}
