@@ -128,6 +128,10 @@ void add_learn_command(CLI::App& app, Action& action) {
                   "random: after N windows without a new best point, start again from a fresh random point (0: never)")
       ->capture_default_str()
       ->type_name("N");
+  cmd->add_option("--start-amplitude", ls.start_amplitude,
+                  "the start point (and each restart's) draws every amplitude gene in [X, 1] instead of [0, 1]")
+      ->capture_default_str()
+      ->type_name("X");
   cmd->add_option("--perturb", o->perturb,
                   "change the world once --perturb-at is reached: freeze:M, slope[:DEG], rough[:H], heavy:M[:F] "
                   "(docs/learning.md)")

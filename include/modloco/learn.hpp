@@ -92,6 +92,9 @@ struct LearnSettings {
   /// (probe "restart"; stream "learn-restart", index = the restart's number); best.json keeps the best so far
   /// (0: never)
   int restart = 0;
+  /// the start point (and every restart's) draws each amplitude gene uniformly in [start_amplitude, 1] instead of
+  /// [0, 1] (share of the range; 0: the whole range, as before); the search may then go anywhere
+  double start_amplitude = 0;
   Perturbation perturb;          ///< the change of the world made once `perturb_at` is reached (none: never)
   double perturb_at = 0;         ///< simulated learning time after which the world is changed (s)
   /// the budget counts the finer-step re-runs' simulated time too, as the off-line optimisers' budget does (the

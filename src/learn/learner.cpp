@@ -35,6 +35,7 @@ const char* log_header(const LearnSettings& ls) {
 
 // harmonic genes come in threes per oscillator (amplitude, phase, offset: decode); the phase is a circle
 bool is_phase(std::size_t gene) { return gene % 3 == 1; }
+bool is_amplitude(std::size_t gene) { return gene % 3 == 0; }
 double wrap(double x) { return x - std::floor(x); }
 double reflect(double x) {
   x = std::fmod(std::abs(x), 2.0);
@@ -79,6 +80,7 @@ json settings_json(const LearnSettings& ls) {
   if (ls.record) j["record"] = ls.record_file;
   if (ls.remeasure != 0) j["remeasure"] = ls.remeasure;  // both absent at 0: the identity of earlier versions
   if (ls.restart != 0) j["restart"] = ls.restart;
+  if (ls.start_amplitude != 0) j["start_amplitude"] = ls.start_amplitude;
   return j;
 }
 
@@ -245,10 +247,18 @@ class Learner {
   void start(LearnerState& st) const {
     Rng init(derive_seed(ls_.seed, 0, "learn-start"));
     st.theta.resize(blocks_.back());
-    for (double& x : st.theta) x = init.uniform();
+    draw(init, st.theta);
     st.rng = Rng(derive_seed(ls_.seed, 0, "learn-spsa"));
     for (std::size_t m = 0; m + 1 < blocks_.size(); ++m)
       st.module_rngs.emplace_back(derive_seed(ls_.seed, m, "learn-random"));
+  }
+
+  // a start (or restart) point: uniform in [0, 1]^D, the amplitude genes in [start_amplitude, 1]
+  void draw(Rng& r, std::vector<double>& theta) const {
+    for (std::size_t k = 0; k < theta.size(); ++k) {
+      const double u = r.uniform();
+      theta[k] = is_amplitude(k) ? ls_.start_amplitude + (1 - ls_.start_amplitude) * u : u;
+    }
   }
 
   // the next parameter set to run, and what to call it in the log
@@ -262,7 +272,7 @@ class Learner {
         // stuck: a fresh point, measured in this window and taken whatever it earns, as the start is
         ++st.restarts;
         Rng fresh(derive_seed(ls_.seed, st.restarts, "learn-restart"));
-        for (double& x : st.theta) x = fresh.uniform();
+        draw(fresh, st.theta);
         st.theta_reward = -1;
         st.theta_measures = 0;
         st.stall = 0;

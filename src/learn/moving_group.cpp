@@ -165,6 +165,8 @@ std::string LearnSettings::problem() const {
   if (window_step_checks < 0 || window_step_checks > 6) return "window_step_checks: must be in 0..6";
   if (bad(perturb_at) || perturb_at < 0) return "perturb_at: must be a time >= 0 (s)";
   if (remeasure < 0 || remeasure == 1) return "remeasure: must be 0 (never) or a number of windows >= 2";
+  if (bad(start_amplitude) || start_amplitude < 0 || start_amplitude >= 1)
+    return "start_amplitude: must be in [0, 1)";
   if (restart < 0) return "restart: must be 0 (never) or a number of windows >= 1";
   if (method != LearnMethod::random && remeasure != 0) return "remeasure: only for the random method";
   if (method != LearnMethod::random && restart != 0) return "restart: only for the random method";

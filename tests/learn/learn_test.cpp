@@ -576,3 +576,31 @@ TEST(Learn, TheRandomSearchReMeasuresItsBestPointAndRestartsWhenStuck) {
   bad.remeasure = 1;
   EXPECT_EQ(bad.problem().rfind("remeasure:", 0), 0u);
 }
+
+// --start-amplitude X: the start point draws its amplitude genes (every third, from the first) in [X, 1] from the
+// very numbers it would have drawn in [0, 1]; the other genes are the default start's
+TEST(Learn, AStartAmplitudeRaisesOnlyTheStartPointsAmplitudeGenes) {
+  const Scenario s = short_scenario();
+  const WorldState g = optim::load_gait_group(kGroup, s);
+  auto start_point = [&](double lo, const std::string& name) {
+    LearnSettings ls = short_settings(LearnMethod::random);
+    ls.verify = LearnVerify::off;
+    ls.start_amplitude = lo;
+    const fs::path d = fresh(name);
+    run_learning(s, g, kGroup, ls, 2, d, false);  // one window: the start point, which the search then holds
+    return nlohmann::json::parse(slurp(d / "final.json"))["genes"].get<std::vector<double>>();
+  };
+  const std::vector<double> plain = start_point(0, "start_plain"), high = start_point(0.6, "start_high");
+  ASSERT_EQ(plain.size(), 24u);
+  ASSERT_EQ(high.size(), 24u);
+  for (std::size_t k = 0; k < plain.size(); ++k)
+    if (k % 3 == 0) {
+      EXPECT_GE(high[k], 0.6) << k;
+      EXPECT_NEAR(high[k], 0.6 + 0.4 * plain[k], 1e-12) << k;
+    } else {
+      EXPECT_EQ(high[k], plain[k]) << k;
+    }
+  LearnSettings bad;
+  bad.start_amplitude = 1;
+  EXPECT_EQ(bad.problem().rfind("start_amplitude:", 0), 0u);
+}
