@@ -5,10 +5,13 @@
 
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/group.hpp"
+#include "locomotion/chain_gaits.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/rng.hpp"
 
 using namespace modloco;
+using locomotion_test::chain_group;
+using locomotion_test::travelling_wave;
 
 namespace {
 // docks of a chain 0-1-2-...-(n-1)
@@ -21,32 +24,6 @@ std::vector<Dock> chain_docks(int n) {
     d.push_back(k);
   }
   return d;
-}
-
-// a straight chain of legless modules built by hand, stood on the ground
-WorldState chain_group(int n) {
-  Scenario s;
-  s.world.solver = "step";
-  World w(s);
-  for (int i = 0; i < n; ++i) w.add_module(0.07 * i, 0, 0, false, Mode::external);
-  for (int i = 0; i + 1 < n; ++i) w.attach(i, Face::short_front, i + 1, Face::long_rear);
-  w.advance_to(0.2);
-  w.canonicalise();
-  return stand_group(s.module, w.state());
-}
-
-// a harmonic gait: every pitch joint swings with amplitude a (rad) at phase lag `lag` (rad) per module, yaw still
-std::vector<double> travelling_wave(int n, double a, double lag, double limit) {
-  // genes per oscillator: A/(limit - |x~|), phi/(2 pi), (x~ + pi/4)/(pi/2)
-  std::vector<double> g;
-  for (int m = 0; m < n; ++m)
-    for (int axis = 0; axis < 2; ++axis) {
-      const double amp = axis == 1 ? a : 0;
-      g.push_back(amp / limit);
-      g.push_back(std::fmod(m * lag / (2 * kPi) + 10, 1.0));
-      g.push_back(0.5);  // x~ = 0
-    }
-  return g;
 }
 
 // a scenario for looking at the network pre-test: as little physics after it as possible

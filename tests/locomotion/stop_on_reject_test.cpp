@@ -7,35 +7,12 @@
 
 #include "modloco/config.hpp"
 #include "modloco/group.hpp"
+#include "locomotion/chain_gaits.hpp"
 #include "modloco/locomotion.hpp"
 
 using namespace modloco;
-
-namespace {
-// a straight chain of legless modules, stood on the ground (as tests/locomotion/gait_test.cpp builds it)
-WorldState chain_group(int n) {
-  Scenario s;
-  s.world.solver = "step";
-  World w(s);
-  for (int i = 0; i < n; ++i) w.add_module(0.07 * i, 0, 0, false, Mode::external);
-  for (int i = 0; i + 1 < n; ++i) w.attach(i, Face::short_front, i + 1, Face::long_rear);
-  w.advance_to(0.2);
-  w.canonicalise();
-  return stand_group(s.module, w.state());
-}
-
-// harmonic genes: every pitch joint swings with amplitude a (rad), phase lag `lag` (rad) per module, yaw still
-std::vector<double> travelling_wave(int n, double a, double lag, double limit) {
-  std::vector<double> g;
-  for (int m = 0; m < n; ++m)
-    for (int axis = 0; axis < 2; ++axis) {
-      g.push_back(axis == 1 ? a / limit : 0);
-      g.push_back(std::fmod(m * lag / (2 * kPi) + 10, 1.0));
-      g.push_back(0.5);
-    }
-  return g;
-}
-}  // namespace
+using locomotion_test::chain_group;
+using locomotion_test::travelling_wave;
 
 TEST(StopOnReject, ARejectedRunEndsEarlyWithTheSameVerdict) {
   const WorldState g = chain_group(4);
