@@ -155,7 +155,7 @@ def learn(group, out, scenario=None, method="spsa", time="30m", resume=False, pr
 
     method: 'spsa' or 'random' (the seed's §4.2); time: simulated seconds (a number) or text ('30m').
     settings: the LearnSettings fields (seed, window (s), reward_time (s), sigma, gain, perturbation, max_step,
-      window_step_checks, verify), as the command line's options.
+      window_step_checks, verify, remeasure, restart, start_amplitude), as the command line's options.
     progress: called after each window with a dict (window, time (s), best, reward, verdict); returning False
       stops the run there (resume=True continues it).
     Returns windows, time (s), best (m per reward_time), best_genes, final_genes, finished, resumed and 'log'
@@ -164,7 +164,8 @@ def learn(group, out, scenario=None, method="spsa", time="30m", resume=False, pr
     for k, v in settings.items():
         if not hasattr(ls, k):
             raise ConfigError(f"learn: {k}: unknown setting (allowed: seed, window, reward_time, sigma, gain, "
-                              "perturbation, max_step, window_step_checks, verify)")
+                              "perturbation, max_step, window_step_checks, verify, remeasure, restart, "
+                              "start_amplitude)")
         setattr(ls, k, v)
     r = _core._learn(preset("groups", os.fspath(group)), scenario, os.fspath(out), method, time, ls, resume,
                      progress)

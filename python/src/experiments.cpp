@@ -416,6 +416,12 @@ void bind_experiments(py::module_& m) {
       .def_readwrite("max_step", &LearnSettings::max_step, "spsa: largest step of a gene per iteration (1)")
       .def_readwrite("window_step_checks", &LearnSettings::window_step_checks,
                      "finer-step re-runs of every window (h/2, h/4, ...)")
+      .def_readwrite("remeasure", &LearnSettings::remeasure,
+                     "random: every remeasure-th window runs the best point again (0: never; as --remeasure)")
+      .def_readwrite("restart", &LearnSettings::restart,
+                     "random: a fresh point after this many windows without a new best point (0: never)")
+      .def_readwrite("start_amplitude", &LearnSettings::start_amplitude,
+                     "start and restart points draw their amplitude genes in [start_amplitude, 1]")
       .def_property(
           "verify", [](const LearnSettings& ls) { return std::string(to_string(ls.verify)); },
           [](LearnSettings& ls, const std::string& v) {

@@ -115,6 +115,22 @@ class GaitTest(unittest.TestCase):
             self.assertEqual(read(os.path.join(out, name)), read(os.path.join(cli_out, name)), name)
         np.testing.assert_array_equal(r["log"]["window"], np.arange(r["windows"]))
 
+    def test_learn_remeasures_and_restarts_as_the_command_line(self):
+        out = scratch("learn_py_rr")
+        r = modloco.learn("chain4", out, scenario=SHORT_GAIT, method="random", time=8, seed=3, window=1.0,
+                          remeasure=2, restart=2, start_amplitude=0.2)
+        self.assertIn(b"again", read(os.path.join(out, "log.csv")))
+        cli_out = scratch("learn_cli_rr")
+        cli("learn", "--group", os.path.join(modloco._DATA, "groups", "chain4.json"), *sets(SHORT_GAIT),
+            "--method", "random", "--time", "8s", "--seed", "3", "--window", "1", "--remeasure", "2",
+            "--restart", "2", "--start-amplitude", "0.2", "--out", cli_out)
+        for name in ("final.json", "log.csv"):
+            self.assertEqual(read(os.path.join(out, name)), read(os.path.join(cli_out, name)), name)
+        self.assertTrue(r["finished"])
+        with self.assertRaises(modloco.ConfigError):
+            modloco.learn("chain4", scratch("learn_py_bad"), scenario=SHORT_GAIT, method="spsa", time=2,
+                          remeasure=2)
+
     def test_a_moving_group_runs_its_oscillators_in_cpp(self):
         g = modloco.MovingGroup(os.path.join(modloco._DATA, "groups", "chain4.json"), SHORT_GAIT)
         w = g.run_window([0.5] * g.genes, window=1.0)
