@@ -337,6 +337,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   for (int m = 0; m < w.module_count(); ++m) w.set_controller(m, drive_ctl);
   // locomotion.stop_on_reject: the measures only grow, so a check that has fired stays fired to the end
   const bool stop_on_reject = L.stop_on_reject && !L.allow_artifacts;
+  std::string stop_reason;  // the verdict of the check that ended the run there
   for (std::uint64_t i = 0; i < blend_steps + eval_steps && !w.exploded(); ++i) {
     w.step();
     if (drive_ctl->diverged()) {
@@ -348,9 +349,12 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     if (i + 1 == blend_steps) p0 = w.centre_of_mass();
     meter.observe(w, ev);  // the honesty measures, over the transition and the evaluation
     // an explosion in this very step is the reason, as it is for a run to the end
-    if (stop_on_reject && !w.exploded() && detail::honesty_fired(ev, L)) {
-      ev.stopped_early = i + 1 < blend_steps + eval_steps;
-      break;
+    if (stop_on_reject && !w.exploded()) {
+      stop_reason = detail::honesty_verdict(ev, L);  // empty while every check passes (no text is written then)
+      if (!stop_reason.empty()) {
+        ev.stopped_early = i + 1 < blend_steps + eval_steps;
+        break;
+      }
     }
   }
   if (observer) observer->end(w);
@@ -365,7 +369,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
   if (ev.rejected) return ev;
   if (ev.stopped_early) {  // fitness 0 whatever followed; the distance was not measured
     ev.rejected = true;
-    ev.reason = detail::honesty_verdict(ev, L);
+    ev.reason = stop_reason;
     return ev;
   }
   const Vec3 p1 = w.centre_of_mass();

@@ -52,12 +52,6 @@ void HonestyMeter::observe(const World& w, Evaluation& ev) {
   ev.solver_messages += w.contact_stats().solver_messages;
 }
 
-bool honesty_fired(const Evaluation& ev, const LocomotionParams& L) {
-  return ev.max_rise > L.max_rise || ev.max_vertical_speed > L.max_vertical_speed ||
-         ev.max_airborne > L.max_airborne || ev.max_depth > L.max_depth ||
-         ev.max_joint_excess > L.max_joint_excess || ev.max_dock_gap > L.max_dock_gap || ev.solver_messages > 0;
-}
-
 std::string honesty_verdict(const Evaluation& ev, const LocomotionParams& L) {
   char buf[400];
   if (ev.max_rise > L.max_rise) {

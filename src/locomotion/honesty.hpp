@@ -25,7 +25,4 @@ struct HonestyMeter {
 /// when every check passes. The explosion and the finer-step re-runs are not among them (the caller's).
 std::string honesty_verdict(const Evaluation& ev, const LocomotionParams& L);
 
-/// whether honesty_verdict would give a reason, without writing it (cheap enough for every step)
-bool honesty_fired(const Evaluation& ev, const LocomotionParams& L);
-
 }  // namespace modloco::detail
