@@ -309,8 +309,8 @@ class Learner {
     if (ls_.method == LearnMethod::random) {
       if (st.again) {
         // the mean of every window theta ran (a window in which a check fired counts with its 0)
-        const double n = static_cast<double>(st.theta_measures);
-        st.theta_reward = (st.theta_reward * n + reward) / (n + 1);
+        const double runs = static_cast<double>(st.theta_measures);
+        st.theta_reward = (st.theta_reward * runs + reward) / (runs + 1);
         ++st.theta_measures;
         ++st.stall;
         st.again = false;

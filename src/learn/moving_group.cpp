@@ -17,34 +17,32 @@
 
 namespace modloco {
 
-const char* to_string(LearnMethod m) {
-  switch (m) {
-    case LearnMethod::spsa: return "spsa";
-    case LearnMethod::random: return "random";
-  }
-  return "?";
+namespace {
+// each enum's names in the order of its enumerators: one list for to_string, the parser and its message
+const std::vector<const char*> kMethodNames = {"spsa", "random"};
+const std::vector<const char*> kVerifyNames = {"off", "best", "learner"};
+
+const char* name_in(const std::vector<const char*>& names, int value) {
+  return value >= 0 && static_cast<std::size_t>(value) < names.size() ? names[static_cast<std::size_t>(value)] : "?";
 }
 
+template <class E>
+E parse_name(const std::vector<const char*>& names, const std::string& s, const char* what) {
+  const int i = choice_index(names, s);
+  if (i < 0)
+    throw std::invalid_argument("unknown " + std::string(what) + " '" + s + "' (" + choice_list(names, false) + ")");
+  return static_cast<E>(i);
+}
+}  // namespace
+
+const char* to_string(LearnMethod m) { return name_in(kMethodNames, static_cast<int>(m)); }
 LearnMethod parse_learn_method(const std::string& s) {
-  if (s == "spsa") return LearnMethod::spsa;
-  if (s == "random") return LearnMethod::random;
-  throw std::invalid_argument("unknown learning method '" + s + "' (spsa or random)");
+  return parse_name<LearnMethod>(kMethodNames, s, "learning method");
 }
 
-const char* to_string(LearnVerify v) {
-  switch (v) {
-    case LearnVerify::off: return "off";
-    case LearnVerify::best: return "best";
-    case LearnVerify::learner: return "learner";
-  }
-  return "?";
-}
-
+const char* to_string(LearnVerify v) { return name_in(kVerifyNames, static_cast<int>(v)); }
 LearnVerify parse_learn_verify(const std::string& s) {
-  if (s == "off") return LearnVerify::off;
-  if (s == "best") return LearnVerify::best;
-  if (s == "learner") return LearnVerify::learner;
-  throw std::invalid_argument("unknown from-rest check '" + s + "' (off, best or learner)");
+  return parse_name<LearnVerify>(kVerifyNames, s, "from-rest check");
 }
 
 namespace {
