@@ -87,6 +87,12 @@ def seconds(text):  # 600s, 90m, 5h, or plain seconds; as modloco optimise --bud
 horizon = seconds(sys.argv[4]) if sys.argv[4] else float("inf")
 def fmt(s):
     return "%.0f min" % (s / 60) if s < 5400 else "%.1f h" % (s / 3600)
+def censored_median(reached):
+    """the median over runs of the time each reached a distance (None: never), a run that never reached it counting
+    as beyond its budget (larger than any reached time; the lower middle of an even count), and how many did"""
+    reached = list(reached)
+    times = sorted(x if x is not None else float("inf") for x in reached)
+    return statistics.median_low(times), sum(x is not None for x in reached)
 runs = {}
 for d in sorted(glob.glob(os.path.join(out, "*-s*"))):
     if not os.path.isdir(d) or not os.path.exists(os.path.join(d, "best.json")): continue
@@ -127,10 +133,7 @@ for algo in ["sa", "ga", "ga-phase", "random", "cmaes"] + sorted(set(runs) - {"s
     n = len(rs)
     cells = []
     for t in thresholds:
-        # censored median: runs that never reached t count as "beyond their budget" (larger than any reached time)
-        times = sorted((r["reach"][t] if r["reach"][t] is not None else float("inf")) for r in rs)
-        k = sum(1 for x in times if x != float("inf"))
-        med = statistics.median_low(times) if n % 2 == 0 else times[n // 2]
+        med, k = censored_median(r["reach"][t] for r in rs)
         budget = min(r["budget"] for r in rs)
         cells.append("%s (%d of %d)" % (fmt(med) if med != float("inf") else "> " + fmt(budget), k, n))
     same = all(abs(r["rescored"] - r["best"]) <= 5e-7 for r in rs)
@@ -158,10 +161,9 @@ for algo, rs in sorted(runs.items()):  # per algorithm: evaluations per core-hou
     parts = ["%s: %d evaluations in %.0f CPU s, %.0f per core-hour" % (algo, ev_sum, cpu_sum, 3600 * ev_sum / cpu_sum)]
     if all(r["cpulog"] for r in rs):
         for t in thresholds:  # censored median in CPU time, as the simulated-time one
-            times = sorted(r["reach_cpu"][t] if r["reach"][t] is not None else float("inf") for r in rs)
-            med = statistics.median_low(times) if len(rs) % 2 == 0 else times[len(rs) // 2]
+            med, k = censored_median(r["reach_cpu"][t] if r["reach"][t] is not None else None for r in rs)
             parts.append("to %g m: CPU median %s (%d of %d)" % (t, "%.0f s" % med if med != float("inf") else
-                         "> %.0f s" % min(r["cpu"] for r in rs), sum(x != float("inf") for x in times), len(rs)))
+                         "> %.0f s" % min(r["cpu"] for r in rs), k, len(rs)))
     detail.append("")
     detail.append("- " + "; ".join(parts))
 print("\n".join(detail))
