@@ -28,7 +28,6 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-NICE = 10  # --nice
 
 
 def reached(log, until):
@@ -38,11 +37,11 @@ def reached(log, until):
     return first_time(list(csv.DictReader(open(log))), until)
 
 
-def run_one(modloco, out, group, method, seed, time, extra, until=None):
+def run_one(modloco, out, group, method, seed, time, extra, until=None, nice=10):
     d = out / f"{group.replace('/', '_')}-{method}-s{seed}"  # study/s3-row1: one folder level, as report reads
     if (d / "done").exists():
         return d
-    cmd = ["nice", "-n", str(NICE), modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
+    cmd = ["nice", "-n", str(nice), modloco, "learn", "--group", str(ROOT / "data/groups" / f"{group}.json"),
            "--method", method, "--seed", str(seed), "--time", time, "--out", str(d)] + extra
     if (d / "checkpoint").exists():
         cmd.append("--resume")
@@ -163,15 +162,14 @@ def main():
                     help="stop a run once an honest window earns this many m / 20 s (saves CPU)")
     ap.add_argument("--nice", type=int, default=10, help="niceness of the learn processes")
     args = ap.parse_args()
-    global NICE
-    NICE = args.nice
     if args.what == "report":
         return report(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(g, m, s) for g in args.groups for m in args.methods for s in args.seeds]
     with ThreadPoolExecutor(max_workers=args.procs) as pool:
-        for d in pool.map(lambda j: run_one(args.modloco, out, *j, args.time, args.extra.split(), args.until), jobs):
+        extra = args.extra.split()
+        for d in pool.map(lambda j: run_one(args.modloco, out, *j, args.time, extra, args.until, args.nice), jobs):
             print(d, flush=True)
 
 
