@@ -50,6 +50,8 @@ struct Model {
   int max_contacts = 4;              ///< contact points kept per colliding pair of geoms
   double box_erp = 0.2;              ///< ERP of contacts between two modules' boxes (1)
   double box_cfm = 1e-5;             ///< CFM of contacts between two modules' boxes (m/N per step, ODE's units)
+  double ground_erp = 0.2;           ///< ERP of every contact with the environment (ground, wall, bumps)
+  double ground_cfm = 1e-5;          ///< its CFM: contact_erp/cfm, or world.ground_spring/damper at `step`
   std::uint64_t canonical_steps = 0; ///< world.canonical_interval in whole steps (0: never)
   DockHold dock_hold = DockHold::motor;  ///< dock.hold
   Brake brake = Brake::motor;            ///< module.brake
@@ -59,5 +61,12 @@ struct Model {
 /// compile a scenario. Throws std::invalid_argument naming the key when a named choice is unknown or the fast
 /// step is longer than wander.period or assembly.sample_interval (validate() reports those as ConfigError first).
 Model compile_model(const Scenario& s);
+
+/// the scenario of the next finer-step re-run of the honesty check: world.step halved. With
+/// locomotion.finer_springs = "same" the per-step constants are recomputed so that every ERP/CFM pair (the global
+/// one of joints and stops, the contacts') keeps the spring and damper it had at s's step, and the servo holds'
+/// per-step shares (dock.hold_erp, module.brake_erp) keep their rate; with "stiffer" (the default) they are kept as
+/// numbers, so contacts and joints stiffen at each halving (docs/locomotion.md, "Which physics a finer step keeps")
+Scenario finer_step(const Scenario& s);
 
 }  // namespace modloco

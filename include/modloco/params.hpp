@@ -91,6 +91,11 @@ struct WorldParams {
   std::string mujoco_cone = "elliptic";  ///< MuJoCo's friction cone: "elliptic" (mu in every direction, the
                                          ///< default) or "pyramidal" (faster; mu on the contact's axes, mu/sqrt2 on
                                          ///< the diagonals); ODE runs ignore it (docs/mujoco.md, "Throughput")
+  /// the ground as a spring and damper per contact point, in physical units, instead of contact_erp/cfm: ODE's
+  /// ERP and CFM are worked out from them at the model's step, so a finer step keeps the same ground (0: off, the
+  /// ground's contacts take contact_erp and contact_cfm). ODE only; docs/locomotion.md, "A softer ground"
+  double ground_spring = 0;  ///< N/m
+  double ground_damper = 0;  ///< N s/m
 };
 
 /// the names of a choice as text, each in double quotes when `quoted`: "a", "b" or "c" (or a, b or c)
@@ -311,6 +316,10 @@ struct LocomotionParams {
   /// fewer simulated seconds; the reason names the first check in the table order among those fired by then, and the
   /// distance of such a gait is not measured (0). docs/locomotion.md, "Ending a rejected run early"
   bool stop_on_reject = false;
+  /// what the finer-step re-runs keep of the physics: "stiffer" keeps ERP and CFM as numbers, so each halving of
+  /// the step makes every contact spring and joint correction twice as stiff (ODE's per-step meaning); "same"
+  /// recomputes them so that the springs and dampers stay those of the full step (finer_step in model.hpp)
+  std::string finer_springs = "stiffer";
 };
 
 /// every parameter of one scenario

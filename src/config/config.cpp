@@ -435,11 +435,18 @@ void validate(const Scenario& s) {
   if (s.locomotion.step_check_policy != "every" && s.locomotion.step_check_policy != "best")
     throw ConfigError(src, 0, "locomotion.step_check_policy",
                       "'" + s.locomotion.step_check_policy + "' is not \"every\" or \"best\"");
+  if (s.locomotion.finer_springs != "stiffer" && s.locomotion.finer_springs != "same")
+    throw ConfigError(src, 0, "locomotion.finer_springs",
+                      "'" + s.locomotion.finer_springs + "' is not \"stiffer\" or \"same\"");
   if (s.locomotion.solver != "quickstep" && s.locomotion.solver != "step")
     throw ConfigError(src, 0, "locomotion.solver", "'" + s.locomotion.solver + "' is not \"quickstep\" or \"step\"");
   if (const auto [key, message] = world_choice_problem(s.world); !key.empty()) throw ConfigError(src, 0, key, message);
   if (const auto [key, message] = hold_choice_problem(s.dock, s.module); !key.empty())
     throw ConfigError(src, 0, key, message);
+  if (s.world.ground_damper > 0 && !(s.world.ground_spring > 0))
+    throw ConfigError(src, 0, "world.ground_damper", "needs world.ground_spring > 0 (0 keeps contact_erp/cfm)");
+  if (s.world.ground_spring > 0 && s.world.engine == "mujoco")
+    throw ConfigError(src, 0, "world.ground_spring", "is not mapped to MuJoCo (world.engine \"mujoco\"); ODE only");
   if (s.world.engine == "mujoco" && !mujoco_available())
     throw ConfigError(src, 0, "world.engine",
                       "\"mujoco\" is not in this build (CMake option MODLOCO_MUJOCO, Debian package libmujoco-dev)");

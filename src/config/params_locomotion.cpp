@@ -46,6 +46,9 @@ void register_locomotion_params(ParamRegistry& r) {
   r.add("locomotion.stop_on_reject", &S::locomotion, &L::stop_on_reject, 0, 1, "",
         "end an evaluation at the first step an honesty check has fired");
   r.quiet_at_default();
+  r.add("locomotion.finer_springs", &S::locomotion, &L::finer_springs, 0, 0, "",
+        "finer-step re-runs keep ERP/CFM (\"stiffer\" contacts) or the full step's springs and dampers (\"same\")");
+  r.quiet_at_default();
 }
 
 }  // namespace modloco::detail

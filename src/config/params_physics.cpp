@@ -85,6 +85,12 @@ void register_physics_params(ParamRegistry& r) {
         "MuJoCo's friction cone: \"elliptic\" (mu in every direction) or \"pyramidal\" (faster, friction further "
         "from ODE's; docs/mujoco.md)");
   r.quiet_at_default();  // added 2026-12-22
+  r.add("world.ground_spring", &S::world, &WorldParams::ground_spring, 0, 1e12, "N/m",
+        "ground contacts as this spring per contact point, with world.ground_damper (0: contact_erp/cfm; ODE only)");
+  r.quiet_at_default();  // added 2026-12-24
+  r.add("world.ground_damper", &S::world, &WorldParams::ground_damper, 0, 1e9, "N s/m",
+        "damper per ground contact point with world.ground_spring");
+  r.quiet_at_default();
 
   r.add("wander.avg_speed", &S::wander, &WanderParams::avg_speed, 0, 10, "m/s", "starting rim speed of both wheels");
   r.add("wander.period", &S::wander, &WanderParams::period, 1e-3, 1e4, "s", "time between speed changes");

@@ -12,6 +12,7 @@
 #include "locomotion/group_drive.hpp"
 #include "locomotion/honesty.hpp"
 #include "modloco/learn.hpp"
+#include "modloco/model.hpp"
 #include "modloco/rng.hpp"
 #include "modloco/world_file.hpp"
 
@@ -352,7 +353,7 @@ WindowResult MovingGroup::run_window(const std::vector<double>& genes, double wi
     Scenario fine = g.s;
     const int checks = r.distance * scale > best ? std::max(step_checks, L.step_checks) : step_checks;
     for (int k = 1; k <= checks; ++k) {
-      fine.world.step /= 2;
+      fine = finer_step(fine);
       World shadow(fine, start);
       g.apply(shadow);
       detail::HonestyMeter m{g.z_rest, airborne_start};

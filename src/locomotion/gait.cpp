@@ -12,6 +12,7 @@
 #include "locomotion/group_drive.hpp"
 #include "modloco/cpg/oscillator.hpp"
 #include "modloco/locomotion.hpp"
+#include "modloco/model.hpp"
 #include "locomotion/honesty.hpp"
 
 namespace modloco {
@@ -393,7 +394,7 @@ Evaluation run_once(const Scenario& base, const WorldState& group, const Gait& g
     // that drifts a little at every halving cannot pass by small steps (docs/locomotion.md, "step-dependent").
     Scenario fine = base;
     for (int k = 1; k <= L.step_checks; ++k) {
-      fine.world.step = fine.world.step / 2;
+      fine = finer_step(fine);
       const Evaluation again = run_once(fine, group, gait, false, nullptr);
       ev.sim_seconds += again.sim_seconds;
       const double d = again.rejected ? 0 : again.distance;

@@ -66,11 +66,29 @@ Model compile_model(const Scenario& s) {
   std::tie(m.box_erp, m.box_cfm) = std::pair{w.contact_erp, w.contact_cfm};
   if (m.fast && w.fast_box_contacts_scaled)
     std::tie(m.box_erp, m.box_cfm) = same_spring_at(w.contact_erp, w.contact_cfm, w.step, m.step);
+  std::tie(m.ground_erp, m.ground_cfm) = std::pair{w.contact_erp, w.contact_cfm};
+  if (w.ground_spring > 0) {  // kp = erp / (h cfm), kd = (1 - erp) / cfm, solved for erp and cfm at the step
+    const double hk = m.step * w.ground_spring;
+    std::tie(m.ground_erp, m.ground_cfm) = std::pair{hk / (hk + w.ground_damper), 1 / (hk + w.ground_damper)};
+  }
   m.canonical_steps = static_cast<std::uint64_t>(std::llround(w.canonical_interval / m.step));
   m.dock_hold = s.dock.hold == "servo" ? DockHold::servo : DockHold::motor;  // names checked above
   m.brake = s.module.brake == "servo" ? Brake::servo : Brake::motor;
   m.face_rule = s.dock.face_rule == "normal" ? FaceRule::normal : FaceRule::point;
   return m;
+}
+
+Scenario finer_step(const Scenario& s) {
+  Scenario f = s;
+  const double h = s.world.step, h2 = h / 2;
+  f.world.step = h2;
+  if (s.locomotion.finer_springs == "same") {
+    std::tie(f.world.erp, f.world.cfm) = same_spring_at(s.world.erp, s.world.cfm, h, h2);
+    std::tie(f.world.contact_erp, f.world.contact_cfm) = same_spring_at(s.world.contact_erp, s.world.contact_cfm, h, h2);
+    f.dock.hold_erp = s.dock.hold_erp / 2;  // velocity = -hold_erp * angle / step: the same rate at half the step
+    f.module.brake_erp = s.module.brake_erp / 2;
+  }
+  return f;
 }
 
 }  // namespace modloco

@@ -123,7 +123,8 @@ TEST(Config, AdaptRuleAndPhaseGenomeAreCheckedNamingTheKey) {
                                        // issue 22's hold and face rules
                                        std::tuple{"dock.hold", "glue", "servo"},
                                        std::tuple{"dock.face_rule", "nearest", "normal"},
-                                       std::tuple{"module.brake", "anchor", "servo"}}) {
+                                       std::tuple{"module.brake", "anchor", "servo"},
+                                       std::tuple{"locomotion.finer_springs", "softer", "same"}}) {
     Scenario s;
     set_param(s, key, good, "--set");
     EXPECT_NO_THROW(validate(s)) << key << " = " << good;
@@ -145,7 +146,8 @@ TEST(Config, KeysAddedLaterChangeTheHashOnlyAwayFromTheirDefault) {
   for (const auto& [key, other] :
        {std::pair{"cpg.adapt_rule", "phase"}, std::pair{"locomotion.phase_genome", "tree"},
         std::pair{"dock.hold", "servo"}, std::pair{"dock.hold_erp", "0.25"}, std::pair{"dock.face_rule", "normal"},
-        std::pair{"module.brake", "servo"}, std::pair{"module.brake_erp", "0.25"}}) {
+        std::pair{"module.brake", "servo"}, std::pair{"module.brake_erp", "0.25"},
+        std::pair{"locomotion.finer_springs", "same"}, std::pair{"world.ground_spring", "1000.0"}}) {
     Scenario s;
     set_param(s, key, get_param(defaults, key), "--set");
     EXPECT_EQ(config_hash(s), config_hash(defaults)) << key;

@@ -66,6 +66,35 @@ TEST(StepCheck, AnHonestOneMetreGaitKeepsItsDistanceAtEveryFinerStep) {
   for (const auto& r : ev.finer_runs) EXPECT_LT(change(r.distance, ev.distance), 0.05) << r.distance;
 }
 
+// locomotion.finer_springs = "same": the re-runs keep the full step's springs, and the two shipped gaits keep their
+// verdicts (docs/locomotion.md, "Which physics a finer step keeps"): the artifact is rejected at a quarter of the
+// step, the network gait accepted (-0.6 % and -10 % at the two finer steps). The re-runs' distances differ from "stiffer"'s,
+// so the springs did change
+TEST(StepCheck, WithTheSameSpringsAtFinerStepsTheShippedGaitsKeepTheirVerdicts) {
+  Scenario s;
+  s.locomotion.finer_springs = "same";
+  const WorldState group = optim::load_gait_group(kData + "groups/chain4.json", s);
+  const SavedGait artifact = load_gait("chain4-step-artifact.json");
+  const Evaluation a = evaluate_genes(s, group, artifact.encoding, artifact.genes);
+  EXPECT_DOUBLE_EQ(a.distance, artifact.fitness);  // the full-step run is not touched
+  EXPECT_TRUE(a.rejected);
+  EXPECT_EQ(a.reason.rfind("step-dependent", 0), 0u) << a.reason;
+  ASSERT_EQ(a.finer_runs.size(), 2u) << a.reason;
+  EXPECT_GT(change(a.finer_runs[1].distance, a.distance), s.locomotion.half_step_tolerance);
+
+  const SavedGait network = load_gait("chain4-network-1m.json");
+  const Evaluation n = evaluate_genes(s, group, network.encoding, network.genes);
+  EXPECT_FALSE(n.rejected) << n.reason;
+  EXPECT_DOUBLE_EQ(n.fitness, network.fitness);
+  ASSERT_EQ(n.finer_runs.size(), 2u);
+  for (const auto& r : n.finer_runs) EXPECT_LT(change(r.distance, n.distance), 0.15) << r.distance;
+  Scenario stiffer = s;
+  stiffer.locomotion.finer_springs = "stiffer";
+  const Evaluation ns = evaluate_genes(stiffer, group, network.encoding, network.genes);
+  ASSERT_EQ(ns.finer_runs.size(), 2u);
+  EXPECT_NE(ns.finer_runs[0].distance, n.finer_runs[0].distance);
+}
+
 // the number of re-runs is a parameter: 0 turns the check off, and every re-run's simulated time is counted
 TEST(StepCheck, TheNumberOfFinerRunsFollowsTheParameterAndTheirTimeIsCounted) {
   Scenario s;

@@ -1,6 +1,7 @@
 // The compiled model: the effective step and the derived constants worked out in one place (issue 17).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -62,6 +63,39 @@ TEST(Model, ScaledBoxContactsKeepTheSpringAndDamperOfTheReferenceStep) {
   EXPECT_NEAR(m.box_erp, 0.714, 1e-3);  // docs/model.md's table
   s.world.fast_box_contacts_scaled = false;
   EXPECT_EQ(compile_model(s).box_erp, s.world.contact_erp);
+}
+
+// the finer-step re-runs' scenario: "stiffer" (the default) halves the step and nothing else; "same" also recomputes
+// every ERP/CFM pair so that two halvings keep the full step's springs and dampers, and halves the servo shares
+TEST(Model, AFinerStepKeepsTheNumbersOrTheSpringsAsAsked) {
+  Scenario s;
+  s.world.erp = 0.3;  // unlike the contacts', so a swapped pair shows
+  s.world.cfm = 2e-5;
+  const Scenario stiff = finer_step(finer_step(s));
+  EXPECT_EQ(stiff.world.step, s.world.step / 4);
+  EXPECT_EQ(stiff.world.erp, s.world.erp);
+  EXPECT_EQ(stiff.world.cfm, s.world.cfm);
+  EXPECT_EQ(stiff.world.contact_erp, s.world.contact_erp);
+  EXPECT_EQ(stiff.world.contact_cfm, s.world.contact_cfm);
+  EXPECT_EQ(stiff.dock.hold_erp, s.dock.hold_erp);
+  EXPECT_EQ(stiff.module.brake_erp, s.module.brake_erp);
+
+  s.locomotion.finer_springs = "same";
+  const Scenario same = finer_step(finer_step(s));
+  const double h = s.world.step, h4 = same.world.step;
+  EXPECT_EQ(h4, h / 4);
+  const auto spring = [](double erp, double cfm, double step) { return erp / (step * cfm); };
+  const auto damper = [](double erp, double cfm) { return (1 - erp) / cfm; };
+  for (const auto& [erp, cfm, erp4, cfm4] :
+       {std::array{s.world.erp, s.world.cfm, same.world.erp, same.world.cfm},
+        std::array{s.world.contact_erp, s.world.contact_cfm, same.world.contact_erp, same.world.contact_cfm}}) {
+    EXPECT_NEAR(spring(erp4, cfm4, h4), spring(erp, cfm, h), 1e-9 * spring(erp, cfm, h));
+    EXPECT_NEAR(damper(erp4, cfm4), damper(erp, cfm), 1e-9 * damper(erp, cfm));
+    EXPECT_LT(erp4, erp);  // a softer share per step, for the same spring
+  }
+  // velocity = -share * error / step: the same rate at a quarter of the step
+  EXPECT_DOUBLE_EQ(same.dock.hold_erp / h4, s.dock.hold_erp / h);
+  EXPECT_DOUBLE_EQ(same.module.brake_erp / h4, s.module.brake_erp / h);
 }
 
 TEST(Model, AnUnknownChoiceOrAFastStepLongerThanThePeriodIsRefusedByKey) {

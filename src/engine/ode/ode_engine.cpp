@@ -813,8 +813,9 @@ class OdeEngine final : public Engine {
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
       c.surface.mu = wheel ? sc.world.mu_wheel : sc.world.mu_body;
       // two modules' boxes: the contact that decides docking, kept as stiff as the reference's (box_erp/cfm)
-      c.surface.soft_erp = env || wheel ? sc.world.contact_erp : model.box_erp;
-      c.surface.soft_cfm = env || wheel ? sc.world.contact_cfm : model.box_cfm;
+      // the environment's (world.ground_spring when set); a wheel on a module's box: contact_erp/cfm
+      c.surface.soft_erp = env ? model.ground_erp : wheel ? sc.world.contact_erp : model.box_erp;
+      c.surface.soft_cfm = env ? model.ground_cfm : wheel ? sc.world.contact_cfm : model.box_cfm;
       if (drive) {
         // in the friction directions ODE picks itself (dPlaneSpace, as for the reference's wheel contacts), so
         // the friction pyramid lies as it does there
