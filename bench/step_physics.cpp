@@ -1,0 +1,225 @@
+// What the finer-step honesty check measures (docs/locomotion.md, "Which physics a finer step keeps"): the same
+// random genomes of a reference group (fixed seed), and any gait files given, each run at the full step and
+// re-run at h/2 and h/4 under both rules of locomotion.finer_springs:
+//  - "stiffer": ERP and CFM kept as numbers, so every contact spring and joint correction doubles at each halving
+//    (the check as it always was);
+//  - "same": ERP and CFM recomputed so that the springs and dampers of the full step are kept (finer_step).
+// Beside them a "twin" run at the full step with world.contact_cfm one part in 10^4 larger: a physics change far
+// smaller than any halving, so a gait whose distance moves a lot there is chaotic rather than step-dependent.
+// Every run has the finer-step re-runs off (locomotion.step_checks 0); the verdicts are worked out here with the
+// check's own rule (each finer distance within locomotion.half_step_tolerance of the full-step one, for a gait
+// whose full-step distance passes locomotion.half_step_min; a re-run that fires another check counts as 0).
+//
+//   ./build/bench/modloco_step_physics [--group FILE] [--genomes N] [--seed S] [--jobs J]
+//                                      [--encoding harmonic|network] [--gaits FILE...] [KEY=VALUE ...]
+// Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
+// config comes first and the keys after it.
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <new>
+#include <vector>
+
+#include "modloco/config.hpp"
+#include "modloco/files.hpp"
+#include "modloco/locomotion.hpp"
+#include "modloco/model.hpp"
+#include "modloco/optim/gait_problem.hpp"
+#include "modloco/rng.hpp"
+
+using namespace modloco;
+
+namespace {
+
+struct Candidate {
+  std::string name;
+  Scenario s;
+  Encoding e = Encoding::harmonic;
+  std::vector<double> genes;
+};
+
+// one candidate's runs: [0] full step, [1..2] stiffer h/2, h/4, [3..4] same h/2, h/4, [5] twin
+constexpr int kRuns = 6;
+struct Row {  // plain data: the worker processes write it into shared memory
+  double d[kRuns] = {};
+  bool rejected[kRuns] = {};
+  char reason[64] = {};  // of the full-step run, when it was rejected
+};
+
+double distance_of(const Evaluation& ev) { return ev.rejected ? 0 : ev.distance; }
+
+Row run_candidate(const Candidate& c, const WorldState& group) {
+  Row r;
+  Scenario full = c.s;
+  full.locomotion.step_checks = 0;
+  auto run = [&](int k, const Scenario& s) {
+    const Evaluation ev = evaluate_genes(s, group, c.e, c.genes);
+    r.d[k] = distance_of(ev);
+    r.rejected[k] = ev.rejected;
+    if (k == 0 && ev.rejected)
+      std::snprintf(r.reason, sizeof r.reason, "%s", ev.reason.substr(0, ev.reason.find(':')).c_str());
+  };
+  run(0, full);
+  if (r.rejected[0]) return r;
+  for (int rule = 0; rule < 2; ++rule) {
+    Scenario s = full;
+    s.locomotion.finer_springs = rule == 0 ? "stiffer" : "same";
+    for (int k = 1; k <= 2; ++k) {
+      s = finer_step(s);
+      run(rule * 2 + k, s);
+    }
+  }
+  Scenario twin = full;
+  twin.world.contact_cfm *= 1.0001;
+  run(5, twin);
+  return r;
+}
+
+// the check's rule: each finer distance within the tolerance of the full-step one
+bool passes(const Row& r, int first, double tolerance) {
+  for (int k = first; k < first + 2; ++k)
+    if (r.rejected[k] || std::abs(r.d[k] - r.d[0]) / r.d[0] > tolerance) return false;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string group_file = std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain4.json";
+  int genomes = 30;
+  unsigned jobs = 2;
+  std::uint64_t seed = 1;
+  Encoding enc = Encoding::harmonic;
+  std::vector<std::string> gaits, keys;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "step_physics: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--group") group_file = next();
+    else if (a == "--genomes") genomes = std::atoi(next().c_str());
+    else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
+    else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::atoi(next().c_str())));
+    else if (a == "--encoding") enc = parse_encoding(next());
+    else if (a == "--gaits") {
+      while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) gaits.push_back(argv[++i]);
+    } else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0) {
+      keys.push_back(a);
+    } else {
+      std::fprintf(stderr, "step_physics: unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+
+  Scenario base;
+  auto apply_keys = [&](Scenario& s) {
+    for (const std::string& kv : keys) set_param(s, kv.substr(0, kv.find('=')), kv.substr(kv.find('=') + 1), "argument");
+    validate(s);
+  };
+  try {
+    apply_keys(base);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "step_physics: %s\n", e.what());
+    return 2;
+  }
+  const WorldState group = optim::load_gait_group(group_file, base);
+  const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
+  std::vector<Candidate> cands;
+  Rng rng(derive_seed(seed, group.modules.size(), "step_physics"));
+  for (int k = 0; k < genomes; ++k) {
+    Candidate c{"random " + std::to_string(k), base, enc, std::vector<double>(genome_size(w, enc))};
+    for (double& g : c.genes) g = rng.uniform();
+    cands.push_back(std::move(c));
+  }
+  for (const std::string& f : gaits) {
+    const nlohmann::json j = nlohmann::json::parse(read_file(f));
+    Candidate c;
+    c.name = std::filesystem::path(f).filename().string();
+    c.s = base;
+    apply_toml(c.s, j.at("meta").at("config").get<std::string>(), f + " (meta.config)");
+    apply_keys(c.s);
+    c.e = parse_encoding(j.at("meta").at("encoding").get<std::string>());
+    c.genes = j.at("genes").get<std::vector<double>>();
+    cands.push_back(std::move(c));
+  }
+
+  // each candidate is independent and deterministic, so the rows do not depend on --jobs. ODE keeps per-thread
+  // state that one process's threads cannot share safely, so the workers are processes (as modloco's own farm's
+  // are): worker k takes candidates k, k + J, ... and writes its rows into memory shared with this process
+  const std::size_t n_rows = std::max<std::size_t>(1, cands.size());
+  void* mem = mmap(nullptr, n_rows * sizeof(Row), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (mem == MAP_FAILED) {
+    std::perror("step_physics: mmap");
+    return 1;
+  }
+  Row* rows = new (mem) Row[n_rows];
+  std::vector<pid_t> workers;
+  for (unsigned k = 0; k < jobs; ++k) {
+    const pid_t pid = fork();
+    if (pid < 0) {
+      std::perror("step_physics: fork");
+      return 1;
+    }
+    if (pid == 0) {
+      for (std::size_t i = k; i < cands.size(); i += jobs) rows[i] = run_candidate(cands[i], group);
+      std::fflush(nullptr);
+      _exit(0);
+    }
+    workers.push_back(pid);
+  }
+  for (const pid_t pid : workers) {
+    int status = 0;
+    if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::fprintf(stderr, "step_physics: a worker failed\n");
+      return 1;
+    }
+  }
+
+  const LocomotionParams& L = base.locomotion;
+  std::printf("%-26s %9s %9s %9s %9s %9s %9s  %-9s %-9s %s\n", "gait", "d_h", "stiff_h2", "stiff_h4", "same_h2",
+              "same_h4", "twin_h", "stiffer", "same", "twin_change");
+  int checked = 0, pass_stiff = 0, pass_same = 0, chaotic = 0, both = 0;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    const Row& r = rows[i];
+    std::printf("%-26s %9.4f", cands[i].name.c_str(), r.d[0]);
+    if (r.rejected[0]) {
+      std::printf("  rejected at the full step (%s)\n", r.reason);
+      continue;
+    }
+    for (int k = 1; k < kRuns; ++k) std::printf(" %9.4f", r.d[k]);
+    if (!(r.d[0] > L.half_step_min)) {
+      std::printf("  (below half_step_min: not checked)\n");
+      continue;
+    }
+    const bool a = passes(r, 1, L.half_step_tolerance), b = passes(r, 3, L.half_step_tolerance);
+    const double twin = (r.d[5] - r.d[0]) / r.d[0];
+    ++checked;
+    pass_stiff += a;
+    pass_same += b;
+    both += a && b;
+    chaotic += r.rejected[5] || std::abs(twin) > L.half_step_tolerance;
+    std::printf("  %-9s %-9s %+.1f %%\n", a ? "accepted" : "rejected", b ? "accepted" : "rejected", 100 * twin);
+  }
+  std::printf("\nkeys:");
+  for (const std::string& kv : keys) std::printf(" %s", kv.c_str());
+  std::printf("%s\n", keys.empty() ? " (defaults)" : "");
+  std::printf("%d random %s genomes of %s and %zu gait files; %d passed half_step_min (%.2f m) at the full step\n",
+              genomes, to_string(enc), group_file.c_str(), gaits.size(), checked, L.half_step_min);
+  std::printf("accepted by the step check, tolerance %.0f %%: stiffer %d, same %d, both %d\n",
+              100 * L.half_step_tolerance, pass_stiff, pass_same, both);
+  std::printf("twin run (contact_cfm x 1.0001) moved by more than the tolerance: %d of %d\n", chaotic, checked);
+  return 0;
+}
