@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_inputs.hpp"
 #include "engine/ode/wall_switch.hpp"
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
@@ -72,22 +73,15 @@ int main(int argc, char** argv) {
   bool with_stop = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "eval_throughput: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+    auto next = [&] { return bench::option_value("eval_throughput", i, argc, argv); };
     if (a == "--group") group_file = next();
     else if (a == "--genomes") genomes = std::atoi(next().c_str());
     else if (a == "--batch") batch = std::max(1, std::atoi(next().c_str()));
     else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
     else if (a == "--encoding") enc = parse_encoding(next());
     else if (a == "--stop-on-reject") with_stop = true;
-    else if (a == "--gaits") {
-      while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) gaits.push_back(argv[++i]);
-    } else {
+    else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
+    else {
       std::fprintf(stderr, "eval_throughput: unknown argument %s\n", a.c_str());
       return 2;
     }
@@ -110,15 +104,8 @@ int main(int argc, char** argv) {
   }
   const std::size_t random_count = cands.size();
   for (const std::string& f : gaits) {
-    const nlohmann::json j = nlohmann::json::parse(read_file(f));
-    Candidate c;
-    c.name = std::filesystem::path(f).filename().string();
-    c.s = base;
-    apply_toml(c.s, j.at("meta").at("config").get<std::string>(), f + " (meta.config)");
-    c.e = parse_encoding(j.at("meta").at("encoding").get<std::string>());
-    c.genes = j.at("genes").get<std::vector<double>>();
-    c.batch_start = true;
-    cands.push_back(std::move(c));
+    bench::GaitFile g = bench::read_gait_file(f, base);
+    cands.push_back({std::move(g.name), std::move(g.s), g.e, std::move(g.genes), true});
   }
 
   // old: the wall in every step, every gait checked

@@ -29,6 +29,7 @@
 #include <new>
 #include <vector>
 
+#include "bench_inputs.hpp"
 #include "modloco/config.hpp"
 #include "modloco/files.hpp"
 #include "modloco/locomotion.hpp"
@@ -102,21 +103,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> gaits, keys;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "step_physics: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+    auto next = [&] { return bench::option_value("step_physics", i, argc, argv); };
     if (a == "--group") group_file = next();
     else if (a == "--genomes") genomes = std::atoi(next().c_str());
     else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
     else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::atoi(next().c_str())));
     else if (a == "--encoding") enc = parse_encoding(next());
-    else if (a == "--gaits") {
-      while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) gaits.push_back(argv[++i]);
-    } else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0) {
+    else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
+    else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0) {
       keys.push_back(a);
     } else {
       std::fprintf(stderr, "step_physics: unknown argument %s\n", a.c_str());
@@ -145,15 +139,9 @@ int main(int argc, char** argv) {
     cands.push_back(std::move(c));
   }
   for (const std::string& f : gaits) {
-    const nlohmann::json j = nlohmann::json::parse(read_file(f));
-    Candidate c;
-    c.name = std::filesystem::path(f).filename().string();
-    c.s = base;
-    apply_toml(c.s, j.at("meta").at("config").get<std::string>(), f + " (meta.config)");
-    apply_keys(c.s);
-    c.e = parse_encoding(j.at("meta").at("encoding").get<std::string>());
-    c.genes = j.at("genes").get<std::vector<double>>();
-    cands.push_back(std::move(c));
+    bench::GaitFile g = bench::read_gait_file(f, Scenario{});
+    apply_keys(g.s);
+    cands.push_back({std::move(g.name), std::move(g.s), g.e, std::move(g.genes)});
   }
 
   // each candidate is independent and deterministic, so the rows do not depend on --jobs. ODE keeps per-thread
