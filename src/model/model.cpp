@@ -16,12 +16,17 @@ void check_choices(const WorldParams& w) {
 }
 
 // ODE's ERP and CFM act per step: a contact with (erp, cfm) at step h is a spring kp = erp / (h cfm) and a damper
-// kd = (1 - erp) / cfm. The (erp, cfm) that give the same spring and damper at step h2 (docs/performance.md, "Why
+// kd = (1 - erp) / cfm. The (erp, cfm) of spring kp and damper kd at step h
+std::pair<double, double> erp_cfm_of(double kp, double kd, double h) {
+  const double hk = h * kp;
+  return {hk / (hk + kd), 1 / (hk + kd)};
+}
+
+// the (erp, cfm) that give at step h2 the spring and damper (erp, cfm) give at step h (docs/performance.md, "Why
 // the fast model docked more"); a rigid contact (cfm 0) is left as it is.
 std::pair<double, double> same_spring_at(double erp, double cfm, double h, double h2) {
   if (cfm <= 0 || h == h2) return {erp, cfm};
-  const double kp = erp / (h * cfm), kd = (1 - erp) / cfm;
-  return {h2 * kp / (h2 * kp + kd), 1 / (h2 * kp + kd)};
+  return erp_cfm_of(erp / (h * cfm), (1 - erp) / cfm, h2);
 }
 
 // the fast model with quickstep (the wandering phase) takes its own solver, step and iteration count; with the
@@ -67,10 +72,7 @@ Model compile_model(const Scenario& s) {
   if (m.fast && w.fast_box_contacts_scaled)
     std::tie(m.box_erp, m.box_cfm) = same_spring_at(w.contact_erp, w.contact_cfm, w.step, m.step);
   std::tie(m.ground_erp, m.ground_cfm) = std::pair{w.contact_erp, w.contact_cfm};
-  if (w.ground_spring > 0) {  // kp = erp / (h cfm), kd = (1 - erp) / cfm, solved for erp and cfm at the step
-    const double hk = m.step * w.ground_spring;
-    std::tie(m.ground_erp, m.ground_cfm) = std::pair{hk / (hk + w.ground_damper), 1 / (hk + w.ground_damper)};
-  }
+  if (w.ground_spring > 0) std::tie(m.ground_erp, m.ground_cfm) = erp_cfm_of(w.ground_spring, w.ground_damper, m.step);
   m.canonical_steps = static_cast<std::uint64_t>(std::llround(w.canonical_interval / m.step));
   m.dock_hold = s.dock.hold == "servo" ? DockHold::servo : DockHold::motor;  // names checked above
   m.brake = s.module.brake == "servo" ? Brake::servo : Brake::motor;
