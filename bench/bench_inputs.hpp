@@ -1,5 +1,5 @@
-// What the gait benches (eval_throughput, step_physics) read from their command lines: an option's value, a list
-// of files, and a saved gait (best.json) with the scenario it was found in.
+// What the gait benches (eval_throughput, step_physics, engine_bench) read from their command lines: an option's
+// value, a list of files, a scenario key, and a saved gait (best.json) with the scenario it was found in.
 #pragma once
 
 #include <cstdio>
@@ -30,6 +30,15 @@ inline std::vector<std::string> option_list(int& i, int argc, char** argv) {
   std::vector<std::string> out;
   while (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) out.push_back(argv[++i]);
   return out;
+}
+
+/// a KEY=VALUE argument set on `s` as --set does (set_param throws ConfigError on a bad key or value); false,
+/// with nothing set, when `kv` has no '='
+inline bool set_key_value(Scenario& s, const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) return false;
+  set_param(s, kv.substr(0, eq), kv.substr(eq + 1), "argument");
+  return true;
 }
 
 /// a gait file: its name, the scenario of its meta.config applied over `base`, its encoding and genes

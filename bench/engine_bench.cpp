@@ -10,6 +10,7 @@
 #include <ctime>
 #include <string>
 
+#include "bench_inputs.hpp"
 #include "modloco/config.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/model.hpp"
@@ -28,15 +29,11 @@ int main(int argc, char** argv) {
   for (int n : {4, 8}) {
     Scenario s;
     s.locomotion.step_checks = 0;
-    for (int a = 2; a < argc; ++a) {
-      const std::string kv = argv[a];
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) {
+    for (int a = 2; a < argc; ++a)
+      if (!bench::set_key_value(s, argv[a])) {
         std::fprintf(stderr, "engine_bench: '%s' is not KEY=VALUE\n", argv[a]);
         return 2;
       }
-      set_param(s, kv.substr(0, eq), kv.substr(eq + 1), "argument");
-    }
     const WorldState group = optim::load_gait_group(
         std::string(MODLOCO_SOURCE_DIR) + "/data/groups/chain" + std::to_string(n) + ".json", s);
     const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);

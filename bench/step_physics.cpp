@@ -14,27 +14,21 @@
 //                                      [--encoding harmonic|network] [--gaits FILE...] [KEY=VALUE ...]
 // Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
 // config comes first and the keys after it.
-#include <sys/mman.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
-#include <new>
+#include <type_traits>
 #include <vector>
 
 #include "bench_inputs.hpp"
 #include "modloco/config.hpp"
-#include "modloco/files.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/model.hpp"
 #include "modloco/optim/gait_problem.hpp"
+#include "modloco/parallel.hpp"
 #include "modloco/rng.hpp"
 
 using namespace modloco;
@@ -50,7 +44,7 @@ struct Candidate {
 
 // one candidate's runs: [0] full step, [1..2] stiffer h/2, h/4, [3..4] same h/2, h/4, [5] twin
 constexpr int kRuns = 6;
-struct Row {  // plain data: the worker processes write it into shared memory
+struct Row {  // plain data: a worker process sends it back as its bytes
   double d[kRuns] = {};
   bool rejected[kRuns] = {};
   char reason[64] = {};  // of the full-step run, when it was rejected
@@ -110,9 +104,9 @@ int main(int argc, char** argv) {
     else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::atoi(next().c_str())));
     else if (a == "--encoding") enc = parse_encoding(next());
     else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
-    else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0) {
+    else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0)
       keys.push_back(a);
-    } else {
+    else {
       std::fprintf(stderr, "step_physics: unknown argument %s\n", a.c_str());
       return 2;
     }
@@ -120,7 +114,7 @@ int main(int argc, char** argv) {
 
   Scenario base;
   auto apply_keys = [&](Scenario& s) {
-    for (const std::string& kv : keys) set_param(s, kv.substr(0, kv.find('=')), kv.substr(kv.find('=') + 1), "argument");
+    for (const std::string& kv : keys) bench::set_key_value(s, kv);
     validate(s);
   };
   try {
@@ -144,36 +138,26 @@ int main(int argc, char** argv) {
     cands.push_back({std::move(g.name), std::move(g.s), g.e, std::move(g.genes)});
   }
 
-  // each candidate is independent and deterministic, so the rows do not depend on --jobs. ODE keeps per-thread
-  // state that one process's threads cannot share safely, so the workers are processes (as modloco's own farm's
-  // are): worker k takes candidates k, k + J, ... and writes its rows into memory shared with this process
-  const std::size_t n_rows = std::max<std::size_t>(1, cands.size());
-  void* mem = mmap(nullptr, n_rows * sizeof(Row), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-  if (mem == MAP_FAILED) {
-    std::perror("step_physics: mmap");
+  // each candidate is independent and deterministic, so the rows do not depend on --jobs. ODE's per-thread state
+  // rules out threads; modloco's task farm runs each candidate in a forked worker process (one task per candidate,
+  // its index as input) and the row comes back as its bytes
+  static_assert(std::is_trivially_copyable_v<Row>);
+  std::vector<FarmTask> tasks;
+  for (std::size_t i = 0; i < cands.size(); ++i) tasks.push_back({i, std::to_string(i)});
+  const auto backend = make_process_backend(
+      [&](const std::string& input) {
+        const Row r = run_candidate(cands[std::stoul(input)], group);
+        return std::string(reinterpret_cast<const char*>(&r), sizeof r);
+      },
+      jobs);
+  std::vector<Row> rows(cands.size());
+  const FarmOutcome outcome = run_farm(tasks, {backend.get()}, [&](const FarmResult& res) {
+    std::memcpy(&rows[res.id], res.output.data(), sizeof(Row));
+  });
+  if (!outcome.lost.empty() || outcome.not_started > 0) {
+    std::fprintf(stderr, "step_physics: a worker failed: %s\n",
+                 outcome.lost.empty() ? "tasks not started" : outcome.lost.front().output.c_str());
     return 1;
-  }
-  Row* rows = new (mem) Row[n_rows];
-  std::vector<pid_t> workers;
-  for (unsigned k = 0; k < jobs; ++k) {
-    const pid_t pid = fork();
-    if (pid < 0) {
-      std::perror("step_physics: fork");
-      return 1;
-    }
-    if (pid == 0) {
-      for (std::size_t i = k; i < cands.size(); i += jobs) rows[i] = run_candidate(cands[i], group);
-      std::fflush(nullptr);
-      _exit(0);
-    }
-    workers.push_back(pid);
-  }
-  for (const pid_t pid : workers) {
-    int status = 0;
-    if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      std::fprintf(stderr, "step_physics: a worker failed\n");
-      return 1;
-    }
   }
 
   const LocomotionParams& L = base.locomotion;
