@@ -11,6 +11,10 @@
 namespace modloco {
 namespace {
 
+// what an (erp, cfm) pair is at step h: ODE's spring kp = erp / (h cfm) and damper kd = (1 - erp) / cfm
+double spring(double erp, double cfm, double h) { return erp / (h * cfm); }
+double damper(double erp, double cfm) { return (1 - erp) / cfm; }
+
 TEST(Model, TheFastModelOnQuickstepTakesItsOwnStepSolverAndIterations) {
   Scenario s;
   s.world.model = "fast";
@@ -56,8 +60,6 @@ TEST(Model, ScaledBoxContactsKeepTheSpringAndDamperOfTheReferenceStep) {
   s.world.fast_step = 0.01;
   s.world.fast_box_contacts_scaled = true;
   const Model m = compile_model(s);
-  const auto spring = [](double erp, double cfm, double h) { return erp / (h * cfm); };
-  const auto damper = [](double erp, double cfm) { return (1 - erp) / cfm; };
   EXPECT_NEAR(spring(m.box_erp, m.box_cfm, 0.01), spring(0.2, 1e-5, 0.001), 1e-6 * spring(0.2, 1e-5, 0.001));
   EXPECT_NEAR(damper(m.box_erp, m.box_cfm), damper(0.2, 1e-5), 1e-6 * damper(0.2, 1e-5));
   EXPECT_NEAR(m.box_erp, 0.714, 1e-3);  // docs/model.md's table
@@ -84,8 +86,6 @@ TEST(Model, AFinerStepKeepsTheNumbersOrTheSpringsAsAsked) {
   const Scenario same = finer_step(finer_step(s));
   const double h = s.world.step, h4 = same.world.step;
   EXPECT_EQ(h4, h / 4);
-  const auto spring = [](double erp, double cfm, double step) { return erp / (step * cfm); };
-  const auto damper = [](double erp, double cfm) { return (1 - erp) / cfm; };
   for (const auto& [erp, cfm, erp4, cfm4] :
        {std::array{s.world.erp, s.world.cfm, same.world.erp, same.world.cfm},
         std::array{s.world.contact_erp, s.world.contact_cfm, same.world.contact_erp, same.world.contact_cfm}}) {
