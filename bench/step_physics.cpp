@@ -6,12 +6,16 @@
 //  - "same": ERP and CFM recomputed so that the springs and dampers of the full step are kept (finer_step).
 // Beside them a "twin" run at the full step with world.contact_cfm one part in 10^4 larger: a physics change far
 // smaller than any halving, so a gait whose distance moves a lot there is chaotic rather than step-dependent.
+// --twin KEY=FACTOR makes the twin another float key multiplied by FACTOR (a larger change of the same kind, or
+// another property: a friction, a density), to ask how large a change of the physics moves a gait as much as a
+// halving of the step does; --twin-only runs just the full step and the twin (the finer columns print as "-").
 // Every run has the finer-step re-runs off (locomotion.step_checks 0); the verdicts are worked out here with the
 // check's own rule (each finer distance within locomotion.half_step_tolerance of the full-step one, for a gait
 // whose full-step distance passes locomotion.half_step_min; a re-run that fires another check counts as 0).
 //
 //   ./build/bench/modloco_step_physics [--group FILE] [--genomes N] [--seed S] [--jobs J]
-//                                      [--encoding harmonic|network] [--gaits FILE...] [KEY=VALUE ...]
+//                                      [--encoding harmonic|network] [--twin KEY=FACTOR] [--twin-only] [--gaits FILE...]
+//                                      [KEY=VALUE ...]
 // Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
 // config comes first and the keys after it.
 #include <algorithm>
@@ -52,7 +56,18 @@ struct Row {  // plain data: a worker process sends it back as its bytes
 
 double distance_of(const Evaluation& ev) { return ev.rejected ? 0 : ev.distance; }
 
-Row run_candidate(const Candidate& c, const WorldState& group) {
+// the twin's change: one float scenario key multiplied by a factor
+struct Twin {
+  std::string key = "world.contact_cfm";
+  double factor = 1.0001;
+  void apply(Scenario& s) const {
+    char v[32];
+    std::snprintf(v, sizeof v, "%.17g", std::strtod(get_param(s, key).c_str(), nullptr) * factor);
+    set_param(s, key, v, "--twin");
+  }
+};
+
+Row run_candidate(const Candidate& c, const WorldState& group, const Twin& twin_change, bool twin_only) {
   Row r;
   Scenario full = c.s;
   full.locomotion.step_checks = 0;
@@ -65,7 +80,7 @@ Row run_candidate(const Candidate& c, const WorldState& group) {
   };
   run(0, full);
   if (r.rejected[0]) return r;
-  for (int rule = 0; rule < 2; ++rule) {
+  for (int rule = 0; rule < 2 && !twin_only; ++rule) {
     Scenario s = full;
     s.locomotion.finer_springs = rule == 0 ? "stiffer" : "same";
     for (int k = 1; k <= 2; ++k) {
@@ -74,7 +89,7 @@ Row run_candidate(const Candidate& c, const WorldState& group) {
     }
   }
   Scenario twin = full;
-  twin.world.contact_cfm *= 1.0001;
+  twin_change.apply(twin);
   run(5, twin);
   return r;
 }
@@ -95,6 +110,8 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   Encoding enc = Encoding::harmonic;
   std::vector<std::string> gaits, keys;
+  Twin twin_change;
+  bool twin_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&] { return bench::option_value("step_physics", i, argc, argv); };
@@ -104,6 +121,16 @@ int main(int argc, char** argv) {
     else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::atoi(next().c_str())));
     else if (a == "--encoding") enc = parse_encoding(next());
     else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
+    else if (a == "--twin-only") twin_only = true;
+    else if (a == "--twin") {
+      const std::string kv = next();
+      const auto eq = kv.find('=');
+      twin_change = {kv.substr(0, eq), eq == std::string::npos ? 0.0 : std::strtod(kv.c_str() + eq + 1, nullptr)};
+      if (!(twin_change.factor > 0)) {
+        std::fprintf(stderr, "step_physics: --twin wants KEY=FACTOR with a positive factor, not %s\n", kv.c_str());
+        return 2;
+      }
+    }
     else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0)
       keys.push_back(a);
     else {
@@ -119,6 +146,9 @@ int main(int argc, char** argv) {
   };
   try {
     apply_keys(base);
+    Scenario probe = base;  // a bad twin key or a factor that leaves its range is refused before any run
+    twin_change.apply(probe);
+    validate(probe);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "step_physics: %s\n", e.what());
     return 2;
@@ -146,7 +176,7 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < cands.size(); ++i) tasks.push_back({i, std::to_string(i)});
   const auto backend = make_process_backend(
       [&](const std::string& input) {
-        const Row r = run_candidate(cands[std::stoul(input)], group);
+        const Row r = run_candidate(cands[std::stoul(input)], group, twin_change, twin_only);
         return std::string(reinterpret_cast<const char*>(&r), sizeof r);
       },
       jobs);
@@ -171,7 +201,10 @@ int main(int argc, char** argv) {
       std::printf("  rejected at the full step (%s)\n", r.reason);
       continue;
     }
-    for (int k = 1; k < kRuns; ++k) std::printf(" %9.4f", r.d[k]);
+    for (int k = 1; k < kRuns; ++k) {
+      if (twin_only && k < 5) std::printf(" %9s", "-");
+      else std::printf(" %9.4f", r.d[k]);
+    }
     if (!(r.d[0] > L.half_step_min)) {
       std::printf("  (below half_step_min: not checked)\n");
       continue;
@@ -183,15 +216,18 @@ int main(int argc, char** argv) {
     pass_same += b;
     both += a && b;
     chaotic += r.rejected[5] || std::abs(twin) > L.half_step_tolerance;
-    std::printf("  %-9s %-9s %+.1f %%\n", a ? "accepted" : "rejected", b ? "accepted" : "rejected", 100 * twin);
+    if (twin_only) std::printf("  %-9s %-9s %+.1f %%\n", "-", "-", 100 * twin);
+    else std::printf("  %-9s %-9s %+.1f %%\n", a ? "accepted" : "rejected", b ? "accepted" : "rejected", 100 * twin);
   }
   std::printf("\nkeys:");
   for (const std::string& kv : keys) std::printf(" %s", kv.c_str());
   std::printf("%s\n", keys.empty() ? " (defaults)" : "");
   std::printf("%d random %s genomes of %s and %zu gait files; %d passed half_step_min (%.2f m) at the full step\n",
               genomes, to_string(enc), group_file.c_str(), gaits.size(), checked, L.half_step_min);
-  std::printf("accepted by the step check, tolerance %.0f %%: stiffer %d, same %d, both %d\n",
-              100 * L.half_step_tolerance, pass_stiff, pass_same, both);
-  std::printf("twin run (contact_cfm x 1.0001) moved by more than the tolerance: %d of %d\n", chaotic, checked);
+  if (!twin_only)
+    std::printf("accepted by the step check, tolerance %.0f %%: stiffer %d, same %d, both %d\n",
+                100 * L.half_step_tolerance, pass_stiff, pass_same, both);
+  std::printf("twin run (%s x %g) moved by more than the tolerance: %d of %d\n",
+              twin_change.key.substr(twin_change.key.find('.') + 1).c_str(), twin_change.factor, chaotic, checked);
   return 0;
 }
