@@ -8,13 +8,19 @@
 // smaller than any halving, so a gait whose distance moves a lot there is chaotic rather than step-dependent.
 // --twin KEY=FACTOR makes the twin another float key multiplied by FACTOR (a larger change of the same kind, or
 // another property: a friction, a density), to ask how large a change of the physics moves a gait as much as a
-// halving of the step does; --twin-only runs just the full step and the twin (the finer columns print as "-").
+// halving of the step does; --twin-only runs just the full step and the twin (the finer columns print as "-"),
+// --rule stiffer|same only that rule's re-runs (the other's columns print as "-"). --base-halvings N makes every
+// run's base step the scenario's halved N times with its springs and dampers kept (finer_step under "same"), to
+// ask whether a finer base step, with the same physics, gives gaits that a finer step no longer moves. --paths
+// adds a table of each run's path length and turning (the centre of mass sampled once a second).
 // Every run has the finer-step re-runs off (locomotion.step_checks 0); the verdicts are worked out here with the
 // check's own rule (each finer distance within locomotion.half_step_tolerance of the full-step one, for a gait
 // whose full-step distance passes locomotion.half_step_min; a re-run that fires another check counts as 0).
 //
 //   ./build/bench/modloco_step_physics [--group FILE] [--genomes N] [--seed S] [--jobs J]
-//                                      [--encoding harmonic|network] [--twin KEY=FACTOR] [--twin-only] [--gaits FILE...]
+//                                      [--encoding harmonic|network] [--twin KEY=FACTOR] [--twin-only]
+//                                      [--rule stiffer|same|both] [--base-halvings N] [--paths]
+//                                      [--gaits FILE...]
 //                                      [KEY=VALUE ...]
 // Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
 // config comes first and the keys after it.
@@ -50,6 +56,8 @@ struct Candidate {
 constexpr int kRuns = 6;
 struct Row {  // plain data: a worker process sends it back as its bytes
   double d[kRuns] = {};
+  double path[kRuns] = {};  // path length of the centre of mass sampled once a second over the measurement (m)
+  double turn[kRuns] = {};  // sum of |heading change| between successive one-second chords (rad)
   bool rejected[kRuns] = {};
   char reason[64] = {};  // of the full-step run, when it was rejected
 };
@@ -67,12 +75,42 @@ struct Twin {
   }
 };
 
-Row run_candidate(const Candidate& c, const WorldState& group, const Twin& twin_change, bool twin_only) {
+// which of the finer-step re-runs a row has: none (--twin-only), one rule's, or both
+struct Runs {
+  bool rule[2] = {true, true};  // [0] stiffer, [1] same
+  bool has(int k) const { return k == 0 || k == 5 || rule[(k - 1) / 2]; }
+};
+
+// the centre of mass once a second from the start of the measurement (after settle and transition): the path
+// length and the turning of the one-second chords, to tell a distance lost to turning from one lost to speed
+struct PathProbe : GaitObserver {
+  double start = 0, dt = 0;
+  std::vector<Vec3> at;
+  PathProbe(const Scenario& s) : start(s.locomotion.settle + s.locomotion.transition), dt(s.world.step) {}
+  void step(const World& w) override {
+    if (w.time() + dt / 2 >= start + static_cast<double>(at.size())) at.push_back(w.centre_of_mass());
+  }
+  void summarise(double& path, double& turn) const {
+    path = turn = 0;
+    double last = 0;
+    for (std::size_t i = 1; i < at.size(); ++i) {
+      const double dx = at[i][0] - at[i - 1][0], dy = at[i][1] - at[i - 1][1];
+      path += std::hypot(dx, dy);
+      const double heading = std::atan2(dy, dx);
+      if (i > 1) turn += std::abs(std::remainder(heading - last, 2 * M_PI));
+      last = heading;
+    }
+  }
+};
+
+Row run_candidate(const Candidate& c, const WorldState& group, const Twin& twin_change, const Runs& runs) {
   Row r;
   Scenario full = c.s;
   full.locomotion.step_checks = 0;
   auto run = [&](int k, const Scenario& s) {
-    const Evaluation ev = evaluate_genes(s, group, c.e, c.genes);
+    PathProbe probe(s);
+    const Evaluation ev = evaluate_genes(s, group, c.e, c.genes, &probe);
+    probe.summarise(r.path[k], r.turn[k]);
     r.d[k] = distance_of(ev);
     r.rejected[k] = ev.rejected;
     if (k == 0 && ev.rejected)
@@ -80,7 +118,8 @@ Row run_candidate(const Candidate& c, const WorldState& group, const Twin& twin_
   };
   run(0, full);
   if (r.rejected[0]) return r;
-  for (int rule = 0; rule < 2 && !twin_only; ++rule) {
+  for (int rule = 0; rule < 2; ++rule) {
+    if (!runs.rule[rule]) continue;
     Scenario s = full;
     s.locomotion.finer_springs = rule == 0 ? "stiffer" : "same";
     for (int k = 1; k <= 2; ++k) {
@@ -111,7 +150,9 @@ int main(int argc, char** argv) {
   Encoding enc = Encoding::harmonic;
   std::vector<std::string> gaits, keys;
   Twin twin_change;
-  bool twin_only = false;
+  Runs runs;
+  int base_halvings = 0;
+  bool paths = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&] { return bench::option_value("step_physics", i, argc, argv); };
@@ -121,7 +162,18 @@ int main(int argc, char** argv) {
     else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::atoi(next().c_str())));
     else if (a == "--encoding") enc = parse_encoding(next());
     else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
-    else if (a == "--twin-only") twin_only = true;
+    else if (a == "--base-halvings") base_halvings = std::max(0, std::atoi(next().c_str()));
+    else if (a == "--paths") paths = true;
+    else if (a == "--twin-only") runs.rule[0] = runs.rule[1] = false;
+    else if (a == "--rule") {
+      const std::string r = next();
+      if (r != "stiffer" && r != "same" && r != "both") {
+        std::fprintf(stderr, "step_physics: --rule wants stiffer, same or both, not %s\n", r.c_str());
+        return 2;
+      }
+      runs.rule[0] = r != "same";
+      runs.rule[1] = r != "stiffer";
+    }
     else if (a == "--twin") {
       const std::string kv = next();
       const auto eq = kv.find('=');
@@ -142,6 +194,10 @@ int main(int argc, char** argv) {
   Scenario base;
   auto apply_keys = [&](Scenario& s) {
     for (const std::string& kv : keys) bench::set_key_value(s, kv);
+    const std::string rule = s.locomotion.finer_springs;
+    s.locomotion.finer_springs = "same";
+    for (int k = 0; k < base_halvings; ++k) s = finer_step(s);
+    s.locomotion.finer_springs = rule;
     validate(s);
   };
   try {
@@ -176,7 +232,7 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < cands.size(); ++i) tasks.push_back({i, std::to_string(i)});
   const auto backend = make_process_backend(
       [&](const std::string& input) {
-        const Row r = run_candidate(cands[std::stoul(input)], group, twin_change, twin_only);
+        const Row r = run_candidate(cands[std::stoul(input)], group, twin_change, runs);
         return std::string(reinterpret_cast<const char*>(&r), sizeof r);
       },
       jobs);
@@ -202,7 +258,7 @@ int main(int argc, char** argv) {
       continue;
     }
     for (int k = 1; k < kRuns; ++k) {
-      if (twin_only && k < 5) std::printf(" %9s", "-");
+      if (!runs.has(k)) std::printf(" %9s", "-");
       else std::printf(" %9.4f", r.d[k]);
     }
     if (!(r.d[0] > L.half_step_min)) {
@@ -216,17 +272,38 @@ int main(int argc, char** argv) {
     pass_same += b;
     both += a && b;
     chaotic += r.rejected[5] || std::abs(twin) > L.half_step_tolerance;
-    if (twin_only) std::printf("  %-9s %-9s %+.1f %%\n", "-", "-", 100 * twin);
-    else std::printf("  %-9s %-9s %+.1f %%\n", a ? "accepted" : "rejected", b ? "accepted" : "rejected", 100 * twin);
+    auto verdict = [](bool run, bool pass) { return !run ? "-" : pass ? "accepted" : "rejected"; };
+    std::printf("  %-9s %-9s %+.1f %%\n", verdict(runs.rule[0], a), verdict(runs.rule[1], b), 100 * twin);
+  }
+  if (paths) {
+    std::printf("\npath length (m) and turning (rad) of the centre of mass, sampled once a second\n%-26s", "gait");
+    for (const char* n : {"h", "stiff_h2", "stiff_h4", "same_h2", "same_h4", "twin_h"}) std::printf(" %15s", n);
+    std::printf("\n");
+    for (std::size_t i = 0; i < cands.size(); ++i) {
+      const Row& r = rows[i];
+      if (r.rejected[0]) continue;
+      std::printf("%-26s", cands[i].name.c_str());
+      for (int k = 0; k < kRuns; ++k) {
+        if (!runs.has(k)) std::printf(" %15s", "-");
+        else std::printf(" %7.4f %7.2f", r.path[k], r.turn[k]);
+      }
+      std::printf("\n");
+    }
   }
   std::printf("\nkeys:");
   for (const std::string& kv : keys) std::printf(" %s", kv.c_str());
   std::printf("%s\n", keys.empty() ? " (defaults)" : "");
+  if (base_halvings > 0)
+    std::printf("base step %g s: the keys' step halved %d times with its springs and dampers kept\n", base.world.step,
+                base_halvings);
   std::printf("%d random %s genomes of %s and %zu gait files; %d passed half_step_min (%.2f m) at the full step\n",
               genomes, to_string(enc), group_file.c_str(), gaits.size(), checked, L.half_step_min);
-  if (!twin_only)
+  if (runs.rule[0] && runs.rule[1])
     std::printf("accepted by the step check, tolerance %.0f %%: stiffer %d, same %d, both %d\n",
                 100 * L.half_step_tolerance, pass_stiff, pass_same, both);
+  else if (runs.rule[0] || runs.rule[1])
+    std::printf("accepted by the step check, tolerance %.0f %%: %s %d\n", 100 * L.half_step_tolerance,
+                runs.rule[0] ? "stiffer" : "same", runs.rule[0] ? pass_stiff : pass_same);
   std::printf("twin run (%s x %g) moved by more than the tolerance: %d of %d\n",
               twin_change.key.substr(twin_change.key.find('.') + 1).c_str(), twin_change.factor, chaotic, checked);
   return 0;
