@@ -12,7 +12,10 @@
 // --rule stiffer|same only that rule's re-runs (the other's columns print as "-"). --base-halvings N makes every
 // run's base step the scenario's halved N times with its springs and dampers kept (finer_step under "same"), to
 // ask whether a finer base step, with the same physics, gives gaits that a finer step no longer moves. --paths
-// adds a table of each run's path length and turning (the centre of mass sampled once a second).
+// adds a table of each run's path length and turning (the centre of mass sampled once a second). --around I
+// --neighbours K --sigma S replaces the random genomes after the I-th by K neighbours of it (every gene plus S
+// times a normal draw; the harmonic phases wrapped, the other genes reflected into [0, 1], as the on-line random
+// search draws them), to ask whether the neighbours of a gait the check accepts are accepted too.
 // Every run has the finer-step re-runs off (locomotion.step_checks 0); the verdicts are worked out here with the
 // check's own rule (each finer distance within locomotion.half_step_tolerance of the full-step one, for a gait
 // whose full-step distance passes locomotion.half_step_min; a re-run that fires another check counts as 0).
@@ -20,6 +23,7 @@
 //   ./build/bench/modloco_step_physics [--group FILE] [--genomes N] [--seed S] [--jobs J]
 //                                      [--encoding harmonic|network] [--twin KEY=FACTOR] [--twin-only]
 //                                      [--rule stiffer|same|both] [--base-halvings N] [--paths]
+//                                      [--around I [--neighbours K] [--sigma S]]
 //                                      [--gaits FILE...]
 //                                      [KEY=VALUE ...]
 // Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
@@ -153,6 +157,8 @@ int main(int argc, char** argv) {
   Runs runs;
   int base_halvings = 0;
   bool paths = false;
+  int around = -1, neighbours = 20;
+  double sigma = 0.1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&] { return bench::option_value("step_physics", i, argc, argv); };
@@ -164,6 +170,9 @@ int main(int argc, char** argv) {
     else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
     else if (a == "--base-halvings") base_halvings = std::max(0, std::atoi(next().c_str()));
     else if (a == "--paths") paths = true;
+    else if (a == "--around") around = std::atoi(next().c_str());
+    else if (a == "--neighbours") neighbours = std::max(1, std::atoi(next().c_str()));
+    else if (a == "--sigma") sigma = std::strtod(next().c_str(), nullptr);
     else if (a == "--twin-only") runs.rule[0] = runs.rule[1] = false;
     else if (a == "--rule") {
       const std::string r = next();
@@ -213,9 +222,24 @@ int main(int argc, char** argv) {
   const Wiring w = wire_group(static_cast<int>(group.modules.size()), group.docks);
   std::vector<Candidate> cands;
   Rng rng(derive_seed(seed, group.modules.size(), "step_physics"));
-  for (int k = 0; k < genomes; ++k) {
+  for (int k = 0; k < (around >= 0 ? around + 1 : genomes); ++k) {
     Candidate c{"random " + std::to_string(k), base, enc, std::vector<double>(genome_size(w, enc))};
     for (double& g : c.genes) g = rng.uniform();
+    if (around < 0 || k == around) cands.push_back(std::move(c));
+  }
+  if (around >= 0 && enc != Encoding::harmonic) {
+    std::fprintf(stderr, "step_physics: --around draws neighbours of harmonic genomes only\n");
+    return 2;
+  }
+  Rng near(derive_seed(seed, static_cast<std::uint64_t>(std::max(around, 0)), "step_physics-around"));
+  for (int k = 0; around >= 0 && k < neighbours; ++k) {
+    Candidate c = cands.front();
+    c.name = "near " + std::to_string(around) + " #" + std::to_string(k);
+    for (std::size_t g = 0; g < c.genes.size(); ++g) {
+      const double x = c.genes[g] + sigma * near.normal();
+      const double r = std::abs(x - 2 * std::floor((x + 1) / 2));  // reflected into [0, 1]
+      c.genes[g] = g % 3 == 1 ? x - std::floor(x) : r;              // harmonic genes: amplitude, phase, offset
+    }
     cands.push_back(std::move(c));
   }
   for (const std::string& f : gaits) {
@@ -296,8 +320,13 @@ int main(int argc, char** argv) {
   if (base_halvings > 0)
     std::printf("base step %g s: the keys' step halved %d times with its springs and dampers kept\n", base.world.step,
                 base_halvings);
-  std::printf("%d random %s genomes of %s and %zu gait files; %d passed half_step_min (%.2f m) at the full step\n",
-              genomes, to_string(enc), group_file.c_str(), gaits.size(), checked, L.half_step_min);
+  if (around >= 0)
+    std::printf("random %s genome %d of %s and %d neighbours of it (sigma %g)", to_string(enc), around,
+                group_file.c_str(), neighbours, sigma);
+  else
+    std::printf("%d random %s genomes of %s", genomes, to_string(enc), group_file.c_str());
+  std::printf(" and %zu gait files; %d passed half_step_min (%.2f m) at the full step\n", gaits.size(), checked,
+              L.half_step_min);
   if (runs.rule[0] && runs.rule[1])
     std::printf("accepted by the step check, tolerance %.0f %%: stiffer %d, same %d, both %d\n",
                 100 * L.half_step_tolerance, pass_stiff, pass_same, both);
