@@ -6,26 +6,27 @@
 //  - "same": ERP and CFM recomputed so that the springs and dampers of the full step are kept (finer_step).
 // Beside them a "twin" run at the full step with world.contact_cfm one part in 10^4 larger: a physics change far
 // smaller than any halving, so a gait whose distance moves a lot there is chaotic rather than step-dependent.
-// --twin KEY=FACTOR makes the twin another float key multiplied by FACTOR (a larger change of the same kind, or
-// another property: a friction, a density), to ask how large a change of the physics moves a gait as much as a
-// halving of the step does; --twin-only runs just the full step and the twin (the finer columns print as "-"),
-// --rule stiffer|same only that rule's re-runs (the other's columns print as "-"). --base-halvings N makes every
-// run's base step the scenario's halved N times with its springs and dampers kept (finer_step under "same"), to
-// ask whether a finer base step, with the same physics, gives gaits that a finer step no longer moves. --paths
-// adds a table of each run's path length and turning (the centre of mass sampled once a second). --around I
-// --neighbours K --sigma S replaces the random genomes after the I-th by K neighbours of it (every gene plus S
-// times a normal draw; the harmonic phases wrapped, the other genes reflected into [0, 1], as the on-line random
-// search draws them), to ask whether the neighbours of a gait the check accepts are accepted too.
+// Options for the questions that follow from it (docs/locomotion.md, "How much a finer step moves a gait"):
+//  --twin KEY=FACTOR   the twin multiplies another float key by FACTOR (a larger change of the same kind, or
+//                      another property: a friction, a density): how large a change of the physics moves a gait
+//                      as much as a halving of the step does;
+//  --twin-set KEY=VALUE  the twin gives any key a value (e.g. world.engine=mujoco);
+//  --twin-only         just the full step and the twin (the finer columns print as "-");
+//  --rule stiffer|same only that rule's re-runs (the other's columns print as "-");
+//  --base-halvings N   every run's base step is the scenario's halved N times with its springs and dampers kept
+//                      (finer_step under "same"): does a finer base step, same physics, give step-free gaits?
+//  --paths             a table of each run's path length and turning (centre of mass sampled once a second);
+//  --around I --neighbours K --sigma S  K neighbours of random genome I instead of the genomes after it (every gene
+//                      plus S times a normal draw, the harmonic phases wrapped, the other genes reflected into
+//                      [0, 1], as the on-line random search draws them): does the verdict carry to neighbours?
 // Every run has the finer-step re-runs off (locomotion.step_checks 0); the verdicts are worked out here with the
 // check's own rule (each finer distance within locomotion.half_step_tolerance of the full-step one, for a gait
 // whose full-step distance passes locomotion.half_step_min; a re-run that fires another check counts as 0).
 //
 //   ./build/bench/modloco_step_physics [--group FILE] [--genomes N] [--seed S] [--jobs J]
-//                                      [--encoding harmonic|network] [--twin KEY=FACTOR] [--twin-only]
-//                                      [--rule stiffer|same|both] [--base-halvings N] [--paths]
-//                                      [--around I [--neighbours K] [--sigma S]]
-//                                      [--gaits FILE...]
-//                                      [KEY=VALUE ...]
+//                                      [--encoding harmonic|network] [--twin KEY=FACTOR | --twin-set KEY=VALUE]
+//                                      [--twin-only] [--rule stiffer|same|both] [--base-halvings N] [--paths]
+//                                      [--around I [--neighbours K] [--sigma S]] [--gaits FILE...] [KEY=VALUE ...]
 // Each KEY=VALUE sets a scenario key for every run, as --set does (for instance softer contacts); a gait file's own
 // config comes first and the keys after it.
 #include <algorithm>
@@ -68,11 +69,13 @@ struct Row {  // plain data: a worker process sends it back as its bytes
 
 double distance_of(const Evaluation& ev) { return ev.rejected ? 0 : ev.distance; }
 
-// the twin's change: one float scenario key multiplied by a factor
+// the twin's change: one float scenario key multiplied by a factor, or (--twin-set) any key given a value
 struct Twin {
   std::string key = "world.contact_cfm";
   double factor = 1.0001;
+  std::string value;  // --twin-set: the key's value (factor unused)
   void apply(Scenario& s) const {
+    if (!value.empty()) return set_param(s, key, value, "--twin-set");
     char v[32];
     std::snprintf(v, sizeof v, "%.17g", std::strtod(get_param(s, key).c_str(), nullptr) * factor);
     set_param(s, key, v, "--twin");
@@ -173,7 +176,15 @@ int main(int argc, char** argv) {
     else if (a == "--around") around = std::atoi(next().c_str());
     else if (a == "--neighbours") neighbours = std::max(1, std::atoi(next().c_str()));
     else if (a == "--sigma") sigma = std::strtod(next().c_str(), nullptr);
-    else if (a == "--twin-only") runs.rule[0] = runs.rule[1] = false;
+    else if (a == "--twin-set") {
+      const std::string kv = next();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq + 1 == kv.size()) {
+        std::fprintf(stderr, "step_physics: --twin-set wants KEY=VALUE, not %s\n", kv.c_str());
+        return 2;
+      }
+      twin_change = {kv.substr(0, eq), 1.0, kv.substr(eq + 1)};
+    } else if (a == "--twin-only") runs.rule[0] = runs.rule[1] = false;
     else if (a == "--rule") {
       const std::string r = next();
       if (r != "stiffer" && r != "same" && r != "both") {
@@ -333,7 +344,12 @@ int main(int argc, char** argv) {
   else if (runs.rule[0] || runs.rule[1])
     std::printf("accepted by the step check, tolerance %.0f %%: %s %d\n", 100 * L.half_step_tolerance,
                 runs.rule[0] ? "stiffer" : "same", runs.rule[0] ? pass_stiff : pass_same);
-  std::printf("twin run (%s x %g) moved by more than the tolerance: %d of %d\n",
-              twin_change.key.substr(twin_change.key.find('.') + 1).c_str(), twin_change.factor, chaotic, checked);
+  const std::string what = twin_change.key.substr(twin_change.key.find('.') + 1);
+  if (twin_change.value.empty())
+    std::printf("twin run (%s x %g) moved by more than the tolerance: %d of %d\n", what.c_str(), twin_change.factor,
+                chaotic, checked);
+  else
+    std::printf("twin run (%s = %s) moved by more than the tolerance: %d of %d\n", what.c_str(),
+                twin_change.value.c_str(), chaotic, checked);
   return 0;
 }
