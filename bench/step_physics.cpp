@@ -88,12 +88,41 @@ struct Runs {
   bool has(int k) const { return k == 0 || k == 5 || rule[(k - 1) / 2]; }
 };
 
+// --twin KEY=FACTOR (a positive factor) or --twin-set KEY=VALUE; false, with a message, when it is malformed
+bool read_twin(const std::string& option, const std::string& kv, Twin& twin) {
+  const auto eq = kv.find('=');
+  const bool set = option == "--twin-set";
+  if (eq == std::string::npos || eq + 1 == kv.size()) {
+    std::fprintf(stderr, "step_physics: %s wants KEY=%s, not %s\n", option.c_str(), set ? "VALUE" : "FACTOR",
+                 kv.c_str());
+    return false;
+  }
+  twin = set ? Twin{kv.substr(0, eq), 1.0, kv.substr(eq + 1)}
+             : Twin{kv.substr(0, eq), std::strtod(kv.c_str() + eq + 1, nullptr), {}};
+  if (!set && !(twin.factor > 0)) {
+    std::fprintf(stderr, "step_physics: --twin wants a positive factor, not %s\n", kv.c_str());
+    return false;
+  }
+  return true;
+}
+
+// --rule stiffer|same|both: which rules' re-runs are made
+bool read_rule(const std::string& r, Runs& runs) {
+  if (r != "stiffer" && r != "same" && r != "both") {
+    std::fprintf(stderr, "step_physics: --rule wants stiffer, same or both, not %s\n", r.c_str());
+    return false;
+  }
+  runs.rule[0] = r != "same";
+  runs.rule[1] = r != "stiffer";
+  return true;
+}
+
 // the centre of mass once a second from the start of the measurement (after settle and transition): the path
 // length and the turning of the one-second chords, to tell a distance lost to turning from one lost to speed
 struct PathProbe : GaitObserver {
   double start = 0, dt = 0;
   std::vector<Vec3> at;
-  PathProbe(const Scenario& s) : start(s.locomotion.settle + s.locomotion.transition), dt(s.world.step) {}
+  explicit PathProbe(const Scenario& s) : start(s.locomotion.settle + s.locomotion.transition), dt(s.world.step) {}
   void step(const World& w) override {
     if (w.time() + dt / 2 >= start + static_cast<double>(at.size())) at.push_back(w.centre_of_mass());
   }
@@ -176,32 +205,11 @@ int main(int argc, char** argv) {
     else if (a == "--around") around = std::atoi(next().c_str());
     else if (a == "--neighbours") neighbours = std::max(1, std::atoi(next().c_str()));
     else if (a == "--sigma") sigma = std::strtod(next().c_str(), nullptr);
-    else if (a == "--twin-set") {
-      const std::string kv = next();
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq + 1 == kv.size()) {
-        std::fprintf(stderr, "step_physics: --twin-set wants KEY=VALUE, not %s\n", kv.c_str());
-        return 2;
-      }
-      twin_change = {kv.substr(0, eq), 1.0, kv.substr(eq + 1)};
+    else if (a == "--twin" || a == "--twin-set") {
+      if (!read_twin(a, next(), twin_change)) return 2;
     } else if (a == "--twin-only") runs.rule[0] = runs.rule[1] = false;
     else if (a == "--rule") {
-      const std::string r = next();
-      if (r != "stiffer" && r != "same" && r != "both") {
-        std::fprintf(stderr, "step_physics: --rule wants stiffer, same or both, not %s\n", r.c_str());
-        return 2;
-      }
-      runs.rule[0] = r != "same";
-      runs.rule[1] = r != "stiffer";
-    }
-    else if (a == "--twin") {
-      const std::string kv = next();
-      const auto eq = kv.find('=');
-      twin_change = {kv.substr(0, eq), eq == std::string::npos ? 0.0 : std::strtod(kv.c_str() + eq + 1, nullptr)};
-      if (!(twin_change.factor > 0)) {
-        std::fprintf(stderr, "step_physics: --twin wants KEY=FACTOR with a positive factor, not %s\n", kv.c_str());
-        return 2;
-      }
+      if (!read_rule(next(), runs)) return 2;
     }
     else if (a.find('=') != std::string::npos && a.rfind("--", 0) != 0)
       keys.push_back(a);
