@@ -39,6 +39,7 @@ target_compile_definitions(modloco_eval_throughput PRIVATE MODLOCO_SOURCE_DIR="$
 add_executable(modloco_step_physics step_physics.cpp)
 target_link_libraries(modloco_step_physics PRIVATE modloco nlohmann_json::nlohmann_json)
 target_compile_definitions(modloco_step_physics PRIVATE MODLOCO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(modloco_step_physics PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # a dropped group on either engine, step by step (docs/mujoco.md, "Validation")
 add_executable(modloco_mujoco_drop_probe mujoco_drop_probe.cpp)
 target_link_libraries(modloco_mujoco_drop_probe PRIVATE modloco)

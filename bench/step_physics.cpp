@@ -39,6 +39,8 @@
 #include <vector>
 
 #include "bench_inputs.hpp"
+#include "learn/harmonic_genes.hpp"
+#include "modloco/cpg/oscillator.hpp"
 #include "modloco/config.hpp"
 #include "modloco/locomotion.hpp"
 #include "modloco/model.hpp"
@@ -82,9 +84,10 @@ struct Twin {
   }
 };
 
-// which of the finer-step re-runs a row has: none (--twin-only), one rule's, or both
+// what a row has: which of the finer-step re-runs (none with --twin-only, one rule's, or both), and the paths
 struct Runs {
   bool rule[2] = {true, true};  // [0] stiffer, [1] same
+  bool paths = false;           // --paths: each run observed for its path length and turning
   bool has(int k) const { return k == 0 || k == 5 || rule[(k - 1) / 2]; }
 };
 
@@ -133,7 +136,7 @@ struct PathProbe : GaitObserver {
       const double dx = at[i][0] - at[i - 1][0], dy = at[i][1] - at[i - 1][1];
       path += std::hypot(dx, dy);
       const double heading = std::atan2(dy, dx);
-      if (i > 1) turn += std::abs(std::remainder(heading - last, 2 * M_PI));
+      if (i > 1) turn += std::abs(cpg::wrap_angle(heading - last));
       last = heading;
     }
   }
@@ -145,8 +148,8 @@ Row run_candidate(const Candidate& c, const WorldState& group, const Twin& twin_
   full.locomotion.step_checks = 0;
   auto run = [&](int k, const Scenario& s) {
     PathProbe probe(s);
-    const Evaluation ev = evaluate_genes(s, group, c.e, c.genes, &probe);
-    probe.summarise(r.path[k], r.turn[k]);
+    const Evaluation ev = evaluate_genes(s, group, c.e, c.genes, runs.paths ? &probe : nullptr);
+    if (runs.paths) probe.summarise(r.path[k], r.turn[k]);
     r.d[k] = distance_of(ev);
     r.rejected[k] = ev.rejected;
     if (k == 0 && ev.rejected)
@@ -188,7 +191,6 @@ int main(int argc, char** argv) {
   Twin twin_change;
   Runs runs;
   int base_halvings = 0;
-  bool paths = false;
   int around = -1, neighbours = 20;
   double sigma = 0.1;
   for (int i = 1; i < argc; ++i) {
@@ -201,7 +203,7 @@ int main(int argc, char** argv) {
     else if (a == "--encoding") enc = parse_encoding(next());
     else if (a == "--gaits") gaits = bench::option_list(i, argc, argv);
     else if (a == "--base-halvings") base_halvings = std::max(0, std::atoi(next().c_str()));
-    else if (a == "--paths") paths = true;
+    else if (a == "--paths") runs.paths = true;
     else if (a == "--around") around = std::atoi(next().c_str());
     else if (a == "--neighbours") neighbours = std::max(1, std::atoi(next().c_str()));
     else if (a == "--sigma") sigma = std::strtod(next().c_str(), nullptr);
@@ -219,6 +221,10 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (around >= 0 && enc != Encoding::harmonic) {
+    std::fprintf(stderr, "step_physics: --around draws neighbours of harmonic genomes only\n");
+    return 2;
+  }
   Scenario base;
   auto apply_keys = [&](Scenario& s) {
     for (const std::string& kv : keys) bench::set_key_value(s, kv);
@@ -246,19 +252,12 @@ int main(int argc, char** argv) {
     for (double& g : c.genes) g = rng.uniform();
     if (around < 0 || k == around) cands.push_back(std::move(c));
   }
-  if (around >= 0 && enc != Encoding::harmonic) {
-    std::fprintf(stderr, "step_physics: --around draws neighbours of harmonic genomes only\n");
-    return 2;
-  }
   Rng near(derive_seed(seed, static_cast<std::uint64_t>(std::max(around, 0)), "step_physics-around"));
   for (int k = 0; around >= 0 && k < neighbours; ++k) {
     Candidate c = cands.front();
     c.name = "near " + std::to_string(around) + " #" + std::to_string(k);
-    for (std::size_t g = 0; g < c.genes.size(); ++g) {
-      const double x = c.genes[g] + sigma * near.normal();
-      const double r = std::abs(x - 2 * std::floor((x + 1) / 2));  // reflected into [0, 1]
-      c.genes[g] = g % 3 == 1 ? x - std::floor(x) : r;              // harmonic genes: amplitude, phase, offset
-    }
+    for (std::size_t g = 0; g < c.genes.size(); ++g)
+      c.genes[g] = harmonic_genes::into_range(g, c.genes[g] + sigma * near.normal());
     cands.push_back(std::move(c));
   }
   for (const std::string& f : gaits) {
@@ -318,7 +317,7 @@ int main(int argc, char** argv) {
     auto verdict = [](bool run, bool pass) { return !run ? "-" : pass ? "accepted" : "rejected"; };
     std::printf("  %-9s %-9s %+.1f %%\n", verdict(runs.rule[0], a), verdict(runs.rule[1], b), 100 * twin);
   }
-  if (paths) {
+  if (runs.paths) {
     std::printf("\npath length (m) and turning (rad) of the centre of mass, sampled once a second\n%-26s", "gait");
     for (const char* n : {"h", "stiff_h2", "stiff_h4", "same_h2", "same_h4", "twin_h"}) std::printf(" %15s", n);
     std::printf("\n");

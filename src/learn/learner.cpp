@@ -16,6 +16,7 @@
 #include "modloco/trajectory.hpp"
 #include "modloco/version.hpp"
 #include "modloco/world_file.hpp"
+#include "learn/harmonic_genes.hpp"
 
 namespace modloco {
 
@@ -33,14 +34,9 @@ const char* log_header(const LearnSettings& ls) {
   return ls.verify == LearnVerify::off ? kLogHeader : kVerifiedLogHeader;
 }
 
-// harmonic genes come in threes per oscillator (amplitude, phase, offset: decode); the phase is a circle
-bool is_phase(std::size_t gene) { return gene % 3 == 1; }
-bool is_amplitude(std::size_t gene) { return gene % 3 == 0; }
-double wrap(double x) { return x - std::floor(x); }
-double reflect(double x) {
-  x = std::fmod(std::abs(x), 2.0);
-  return x > 1 ? 2 - x : x;
-}
+using harmonic_genes::is_amplitude;
+using harmonic_genes::is_phase;
+using harmonic_genes::wrap;
 
 std::string fmt(double v) {
   char b[40];
@@ -286,7 +282,7 @@ class Learner {
       for (std::size_t m = 0; m + 1 < blocks_.size(); ++m)
         for (std::size_t k = blocks_[m]; k < blocks_[m + 1]; ++k) {
           const double x = st.theta[k] + ls_.sigma * st.module_rngs[m].normal();
-          st.candidate[k] = is_phase(k) ? wrap(x) : reflect(x);
+          st.candidate[k] = harmonic_genes::into_range(k, x);
         }
       return "probe";
     }
